@@ -1,0 +1,134 @@
+"""Elementary rotations and the humerus angle sequence.
+
+Frames (right shoulder, as in the EPFL data set): the thorax frame has its origin at IJ, x to the right
+(lateral), y anterior, z superior.  The humerus frame has its origin at the GH centre, z proximal along the
+shaft, y about anterior, x about lateral.
+
+Generalized coordinates ``q = (flexion, abduction, external_rotation)`` in rad, an intrinsic Cardan
+X-Y'-Z'' sequence relative to the thorax::
+
+    R_humerus(q) = Rx(flexion) @ Ry(-abduction) @ Rz(-external_rotation)
+
+At ``q = 0`` the humerus frame is aligned with the thorax frame: arm hanging, epicondyle axis lateral.
+Positive flexion raises the arm forward, positive abduction raises it sideways (rotation about the
+once-rotated anterior axis), positive external rotation turns it outward about the shaft.  The sequence is
+singular (gimbal lock) where ``|abduction| = 90 deg``, i.e. where the shaft points straight lateral or medial;
+the paper's motion (elevation 150 deg in the 70 deg plane) keeps ``|abduction| < 10 deg``, 80 deg clear of it.
+
+ISB humerothoracic angles (Wu et al. 2005, J Biomech 38:981) use the ISB axes X anterior, Y superior,
+Z lateral, i.e. ``X_ISB = y``, ``Y_ISB = z``, ``Z_ISB = x`` here, and the sequence
+``R = Ry(plane) Rx(-elevation) Ry(axial)`` (ISB's second angle negated so that a raised arm has positive
+elevation; plane 0 = coronal abduction plane, +90 deg = forward flexion plane; axial positive = internal).
+The Y-X-Y sequence is singular at elevation 0 (arm hanging) and 180 deg.
+
+All functions are numba-compiled and work on float64 arrays.
+"""
+
+import numpy as np
+from numba import njit
+
+COORDINATE_NAMES = ("flexion", "abduction", "external_rotation")
+ISB_ANGLE_NAMES = ("plane_of_elevation", "elevation", "axial_rotation")
+
+
+@njit(cache=True)
+def rot_x(a):
+    """Right-handed rotation matrix about x by ``a`` rad."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+@njit(cache=True)
+def rot_y(a):
+    """Right-handed rotation matrix about y by ``a`` rad."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+@njit(cache=True)
+def rot_z(a):
+    """Right-handed rotation matrix about z by ``a`` rad."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@njit(cache=True)
+def humerus_rotation(q):
+    """Humerus-to-thorax rotation matrix for the generalized coordinates ``q`` (rad)."""
+    return rot_x(q[0]) @ rot_y(-q[1]) @ rot_z(-q[2])
+
+
+@njit(cache=True)
+def partial_angular_velocities(q):
+    """Matrix ``E(q)`` (3 x 3) with ``omega = E(q) @ qdot``, omega the humerus angular velocity in the thorax frame.
+
+    Columns: the thorax x axis, minus the once-rotated y axis, minus the twice-rotated z axis.
+    """
+    rx = rot_x(q[0])
+    rxy = rx @ rot_y(-q[1])
+    E = np.empty((3, 3))
+    E[:, 0] = np.array([1.0, 0.0, 0.0])
+    E[:, 1] = -rx[:, 1]
+    E[:, 2] = -rxy[:, 2]
+    return E
+
+
+@njit(cache=True)
+def partial_angular_velocities_dot(q, qd):
+    """Time derivative of ``E(q)`` along the motion with rates ``qd`` (rad/s)."""
+    rx = rot_x(q[0])
+    rxy = rx @ rot_y(-q[1])
+    ex = np.array([1.0, 0.0, 0.0])
+    w1 = ex * qd[0]  # angular velocity of the once-rotated frame
+    w2 = w1 - rx[:, 1] * qd[1]  # angular velocity of the twice-rotated frame
+    Ed = np.zeros((3, 3))
+    Ed[:, 1] = -np.cross(w1, rx[:, 1])
+    Ed[:, 2] = -np.cross(w2, rxy[:, 2])
+    return Ed
+
+
+@njit(cache=True)
+def coordinates_from_rotation(R):
+    """Generalized coordinates (rad) of a humerus-to-thorax rotation matrix, with ``|abduction| <= 90 deg``.
+
+    Inverse of :func:`humerus_rotation`.  At gimbal lock the split between flexion and external rotation is
+    arbitrary; callers check ``|abduction|`` first.
+    """
+    # R = Rx(a) Ry(b) Rz(c) with b = -abduction, c = -external_rotation.
+    b = np.arcsin(min(1.0, max(-1.0, R[0, 2])))
+    a = np.arctan2(-R[1, 2], R[2, 2])
+    c = np.arctan2(-R[0, 1], R[0, 0])
+    return np.array([a, -b, -c])
+
+
+_ISB_FROM_THORAX = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+
+
+@njit(cache=True)
+def rotation_from_isb(plane_of_elevation, elevation, axial_rotation):
+    """Humerus-to-thorax rotation (thorax axes) from ISB humerothoracic Y-X-Y angles (rad)."""
+    r_isb = rot_y(plane_of_elevation) @ rot_x(-elevation) @ rot_y(axial_rotation)
+    return _ISB_FROM_THORAX.T @ r_isb @ _ISB_FROM_THORAX
+
+
+@njit(cache=True)
+def isb_from_rotation(R):
+    """ISB humerothoracic Y-X-Y angles (plane of elevation, elevation, axial rotation; rad) of a rotation.
+
+    Elevation is in [0, pi].  At elevation 0 or pi (gimbal lock) the plane of elevation is set to 0 and the
+    whole rotation about the shaft is returned as axial rotation.
+    """
+    r = _ISB_FROM_THORAX @ R @ _ISB_FROM_THORAX.T
+    # r = Ry(p) Rx(-e) Ry(a): r[1,1] = cos(e)
+    e = np.arccos(min(1.0, max(-1.0, r[1, 1])))
+    if np.sin(e) < 1e-12:
+        return np.array([0.0, e, np.arctan2(r[0, 2], r[0, 0]) if e < 1.0 else np.arctan2(-r[0, 2], -r[0, 0])])
+    p = np.arctan2(-r[0, 1], -r[2, 1])
+    a = np.arctan2(-r[1, 0], r[1, 2])
+    return np.array([p, e, a])
+
+
+@njit(cache=True)
+def humeral_elevation(R):
+    """Humerothoracic elevation (rad): the angle between the humeral shaft and the thorax's downward axis."""
+    return np.arccos(min(1.0, max(-1.0, R[2, 2])))
