@@ -1,0 +1,184 @@
+"""The shoulder model as frozen data: bodies, muscles, obstacles, the arm's inertia and the rhythm.
+
+Every position is in metres in the frame of the body it belongs to (see ``DATA.md`` of the EPFL data set):
+thorax (origin IJ; x right/lateral, y anterior, z superior), clavicle (origin SC), scapula (origin AA),
+humerus (origin GH; z proximal along the shaft).  Arrays are read-only float64.
+"""
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from ..geometry.arrays import BODY_INDEX, OBSTACLE_TYPE_CODES, MuscleArrays
+
+GH_MOVES_WITH_SCAPULA = "moves_with_scapula"
+GH_FIXED_IN_THORAX = "fixed_in_thorax"
+
+
+@dataclass(frozen=True)
+class PathPoint:
+    """A muscle attachment or via point fixed to ``body`` at ``position`` (body frame, m)."""
+
+    body: str
+    position: np.ndarray
+
+
+@dataclass(frozen=True)
+class ObstaclePart:
+    """One wrapping surface fixed to ``body``: centre (body frame, m), unit axis z (body frame), signed radius (m)."""
+
+    body: str
+    centre: np.ndarray
+    axis: np.ndarray
+    radius: float
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A wrapping obstacle: ``kind`` is sphere, cylinder, stub or double_cylinder (two parts, origin side first)."""
+
+    kind: str
+    parts: tuple[ObstaclePart, ...]
+
+
+@dataclass(frozen=True)
+class Muscle:
+    """One muscle line: origin -> via A -> obstacle -> via B -> insertion, with its force capacity."""
+
+    name: str
+    description: str
+    origin: PathPoint
+    insertion: PathPoint
+    via_a: PathPoint | None
+    via_b: PathPoint | None
+    obstacle: Obstacle | None
+    pcsa: float  # m^2
+    max_force: float  # N
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class Body:
+    """A bone: its parent, the joint landmark shared with the parent, and named landmarks (body frame, m)."""
+
+    name: str
+    parent: str | None
+    joint: str | None
+    landmarks: dict[str, np.ndarray]
+
+
+@dataclass(frozen=True)
+class Arm:
+    """The rigid arm (humerus, forearm and hand; elbow fixed) in the humerus frame.
+
+    mass (kg), com (m), inertia_com (kg m^2, about the COM), load_point (m): where a hand load is applied.
+    """
+
+    mass: float
+    com: np.ndarray
+    inertia_com: np.ndarray
+    load_point: np.ndarray
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class Rhythm:
+    """Scapulohumeral rhythm: clavicle and scapula Euler angles as functions of humerothoracic elevation.
+
+    ``kind`` is ``table`` (samples ``elevation`` (n,), ``clavicle_angles`` and ``scapula_angles`` (n, 3), rad,
+    convention R = Rz(z) Ry(y) Rx(x) relative to the thorax) or ``inman`` (clavicle still; scapula rotated
+    upward about its scapular-plane normal by ``(elevation - start) / (ratio + 1)`` beyond ``start``, blended C2
+    over ``blend``).  Below the first sample / ``start`` the girdle is still; the fit is C2 and continues
+    linearly beyond the last sample.  Elevations above ``max_elevation`` are rejected.
+    """
+
+    kind: str
+    elevation: np.ndarray
+    clavicle_angles: np.ndarray
+    scapula_angles: np.ndarray
+    knot_spacing: float
+    max_elevation: float
+    ratio: float = 2.0
+    start: float = 0.0
+    blend: float = 0.0
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class Glenoid:
+    """Glenoid centre line: the unit direction from GH toward the glenoid cone's base centre (scapula frame)."""
+
+    cone_base_centre: np.ndarray  # scapula frame, m
+    half_angles: np.ndarray  # rad, (horizontal, vertical)
+
+
+@dataclass(frozen=True)
+class Model:
+    """A complete shoulder model, loaded and validated from a model file (see :mod:`glenosim.model.load`)."""
+
+    name: str
+    description: str
+    source: dict[str, str]
+    path: str
+    sha256: str
+    body_mass: float  # kg, for reporting joint forces in % body weight
+    gravity: np.ndarray  # thorax frame, m/s^2
+    gh_centre: str  # GH_MOVES_WITH_SCAPULA or GH_FIXED_IN_THORAX
+    bodies: dict[str, Body]
+    arm: Arm
+    rhythm: Rhythm
+    glenoid: Glenoid
+    muscles: tuple[Muscle, ...] = field(default_factory=tuple)
+
+    @property
+    def muscle_names(self) -> tuple[str, ...]:
+        return tuple(m.name for m in self.muscles)
+
+    @property
+    def n_muscles(self) -> int:
+        return len(self.muscles)
+
+    def muscle(self, name: str) -> Muscle:
+        for m in self.muscles:
+            if m.name == name:
+                return m
+        raise KeyError(f"model {self.name!r} has no muscle {name!r}; it has {', '.join(self.muscle_names)}")
+
+    @property
+    def pcsa(self) -> np.ndarray:
+        return np.array([m.pcsa for m in self.muscles])
+
+    @property
+    def max_force(self) -> np.ndarray:
+        return np.array([m.max_force for m in self.muscles])
+
+    @cached_property
+    def arrays(self) -> MuscleArrays:
+        """The muscle paths as flat arrays for the compiled geometry kernels."""
+        n = self.n_muscles
+        point_body = -np.ones((n, 4), dtype=np.int64)
+        point_local = np.zeros((n, 4, 3))
+        obstacle_type = np.zeros(n, dtype=np.int64)
+        obstacle_body = -np.ones((n, 2), dtype=np.int64)
+        obstacle_centre = np.zeros((n, 2, 3))
+        obstacle_axis = np.zeros((n, 2, 3))
+        obstacle_radius = np.zeros((n, 2))
+        for j, m in enumerate(self.muscles):
+            for k, point in enumerate((m.origin, m.via_a, m.via_b, m.insertion)):
+                if point is not None:
+                    point_body[j, k] = BODY_INDEX[point.body]
+                    point_local[j, k] = point.position
+            if m.obstacle is not None:
+                obstacle_type[j] = OBSTACLE_TYPE_CODES[m.obstacle.kind]
+                for k, part in enumerate(m.obstacle.parts):
+                    obstacle_body[j, k] = BODY_INDEX[part.body]
+                    obstacle_centre[j, k] = part.centre
+                    obstacle_axis[j, k] = part.axis
+                    obstacle_radius[j, k] = part.radius
+        return MuscleArrays(
+            point_body, point_local, obstacle_type, obstacle_body, obstacle_centre, obstacle_axis, obstacle_radius
+        )
+
+    def landmark(self, body: str, name: str) -> np.ndarray:
+        return self.bodies[body].landmarks[name]

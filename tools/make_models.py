@@ -1,0 +1,240 @@
+"""Generate the shipped model files from the EPFL shoulder data set.
+
+    python tools/make_models.py [path/to/shoulder_model.json] [--out src/glenosim/model/data]
+
+Reads the SI re-packaging of the EPFL shoulder model data (``shared/data/epfl_shoulder/shoulder_model.json``:
+Sarshari et al. 2021, Sci Rep 11:20806; Ingram 2015, EPFL thesis; repository Herz00g/shouderModel) and writes
+``default.toml`` (the paper's 11 muscle lines) and ``full.toml`` (all 15 lines that span the GH joint).
+Nothing is tuned by hand; every choice made here is written into the files' notes.
+"""
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_JSON = REPO.parent / "shared" / "data" / "epfl_shoulder" / "shoulder_model.json"
+DEFAULT_OUT = REPO / "src" / "glenosim" / "model" / "data"
+
+CREDIT = (
+    "Geometry, inertia and kinematics derived from the EPFL shoulder model data set (D. Ingram, E. Sarshari et al., "
+    "EPFL LA/LBO): Sarshari et al. 2021, Sci Rep 11:20806; Ingram 2015, EPFL thesis"
+)
+LANDMARK_GROUPS = {
+    "thorax": ("thorax (origin IJ)", ("IJ", "PX", "T8", "C7", "SC")),
+    "clavicle": ("clavicle (origin SC)", ("SC", "AC")),
+    "scapula": ("scapula (origin AA)", ("AC", "AA", "TS", "AI", "GH")),
+    "humerus": ("humerus (origin GH)", ("GH", "HU", "EL", "EM")),
+}
+JOINTS = {"clavicle": ("thorax", "SC"), "scapula": ("clavicle", "AC"), "humerus": ("scapula", "GH")}
+FULL_LINES = range(14, 29)  # MWDATA entries 14-28: every muscle line with its insertion on the humerus
+RHYTHM_FIRST_ELEVATION_DEG = 26.0
+RHYTHM_KNOT_SPACING_RAD = 0.083
+MAX_ELEVATION_DEG = 170.0
+# Dempster (1955) whole-arm mass fraction (upper arm 2.8 %, forearm 1.6 %, hand 0.6 % of body mass).
+ARM_MASS_FRACTION = 0.050
+
+
+def _fmt(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        return repr(round(float(v), 10))
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {_fmt(x)}" for k, x in v.items()) + " }"
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    raise TypeError(type(v))
+
+
+def _value(key: str, v) -> str:
+    """One ``key = value`` line; a list of lists is written one row per line."""
+    if isinstance(v, (list, np.ndarray)) and len(v) and isinstance(v[0], (list, np.ndarray)):
+        rows = ",\n".join("    " + _fmt(r) for r in v)
+        return f"{key} = [\n{rows},\n]"
+    return f"{key} = {_fmt(v)}"
+
+
+def to_toml(doc: dict, header: str) -> str:
+    """Serialise ``doc`` (nested dicts; dict values that are dicts of dicts become tables) as TOML."""
+    lines = [f"# {line}" if line else "#" for line in header.splitlines()] + [""]
+
+    def emit(table: dict, prefix: str):
+        scalars = {k: v for k, v in table.items() if not isinstance(v, dict) or _inline(v)}
+        subtables = {k: v for k, v in table.items() if k not in scalars}
+        arrays_of_tables = {k: v for k, v in scalars.items() if isinstance(v, list) and v and isinstance(v[0], dict)}
+        for k, v in scalars.items():
+            if k not in arrays_of_tables:
+                lines.append(_value(k, v))
+        for k, v in arrays_of_tables.items():
+            for item in v:
+                lines.extend(["", f"[[{prefix}{k}]]"])
+                for ik, iv in item.items():
+                    lines.append(_value(ik, iv))
+        for k, v in subtables.items():
+            lines.extend(["", f"[{prefix}{k}]"])
+            emit(v, f"{prefix}{k}.")
+
+    emit(doc, "")
+    return "\n".join(lines) + "\n"
+
+
+def _inline(d: dict) -> bool:
+    """Path points and landmark sets are written as inline tables; everything else as a [table]."""
+    is_vector = lambda v: isinstance(v, list) and len(v) == 3 and all(isinstance(x, (int, float)) for x in v)  # noqa: E731
+    return "position_m" in d or (bool(d) and all(is_vector(v) for v in d.values()))
+
+
+def _point(p: dict) -> dict:
+    return {"body": p["body"], "position_m": p["local_m"]}
+
+
+def muscle_entry(m: dict, pcsa: float, fmax: float, note: str) -> dict:
+    entry = {"description": m["name"], "pcsa_m2": pcsa, "max_force_N": fmax, "origin": _point(m["origin"])}
+    for via in m["via_points"]:
+        entry["via_a" if via["role"].startswith("viaA") else "via_b"] = _point(via)
+    entry["insertion"] = _point(m["insertion"])
+    notes = [note] if note else []
+    notes += m["notes"]
+    notes.append(f"source: {m['source']} entry {m['mwdata_index_1based']} ({m['name_in_source']})")
+    entry["note"] = " ".join(notes)
+    if m["obstacle"] is not None:
+        entry["obstacle"] = {
+            "kind": m["obstacle"]["type"],
+            "parts": [
+                {"body": p["body"], "centre_m": p["centre_local_m"], "axis": p["axis_z_local"],
+                 "radius_m": p["radius_signed_m"]}
+                for p in m["obstacle"]["parts"]
+            ],
+        }
+    return entry
+
+
+def common_sections(data: dict) -> dict:
+    lm = data["landmarks_local_m"]
+    arm = data["inertia"]["INFERRED_lumped_arm_elbow_fixed"]
+    forearm = arm["forearm_landmarks_humerus_frame_m"]
+    bodies = {}
+    for body, (group, names) in LANDMARK_GROUPS.items():
+        landmarks = {n: lm[group][n] for n in names}
+        if body == "humerus":
+            landmarks.update(forearm)
+        entry = {}
+        if body in JOINTS:
+            entry["parent"], entry["joint"] = JOINTS[body]
+        entry["landmarks_m"] = landmarks
+        bodies[body] = entry
+    wrist = (0.5 * (np.array(forearm["US"]) + np.array(forearm["RS"]))).tolist()
+
+    kin = data["scapula_clavicle_kinematics_KEDATA"]["frames"]
+    angles = np.array(kin["joint_angles_rad [xc,yc,zc,xs,ys,zs,zh,yh,zzh] x 100"])
+    elevation_deg = np.array(kin["humerothoracic_elevation_deg (derived)"])
+    keep = elevation_deg >= RHYTHM_FIRST_ELEVATION_DEG
+    first_moving = int(np.argmax(np.abs(angles[:, :6] - angles[0, :6]).max(axis=1) > 1e-9))
+    cone = data["glenoid_stability_cone"]
+    return {
+        "body_mass_kg": round(arm["mass_kg"] / ARM_MASS_FRACTION, 1),
+        "gravity_m_per_s2": [0.0, 0.0, -9.81],
+        "gh_centre": "moves_with_scapula",
+        "bodies": bodies,
+        "arm": {
+            "mass_kg": arm["mass_kg"],
+            "com_m": arm["com_humerus_frame_m"],
+            "inertia_com_kg_m2": arm["inertia_about_com_humerus_frame_kg_m2"],
+            "load_point_m": [round(x, 7) for x in wrist],
+            "note": (
+                "Rigid arm (humerus + ulna + radius with the hand, elbow fixed at about 28 deg of flexion) from the "
+                "data set's INFERRED_lumped_arm_elbow_fixed: segment masses and central inertias of the source's "
+                "newer dynamics file with the parallel-axis theorem applied. Chosen over the stored lumped segment "
+                "(3.67 kg) because the stored inertia's units are ambiguous (about 100x too large as kg m^2). "
+                "load_point_m is the wrist centre (midpoint of the ulnar and radial styloids)."
+            ),
+        },
+        "glenoid": {
+            "cone_base_centre_m": cone["base_centre_scapula_frame_m (derived)"],
+            "half_angles_rad": [round(math.radians(a), 6) for a in cone["half_angles_deg (derived)"]],
+        },
+        "rhythm": {
+            "kind": "table",
+            "knot_spacing_rad": RHYTHM_KNOT_SPACING_RAD,
+            "max_elevation_rad": round(math.radians(MAX_ELEVATION_DEG), 6),
+            "note": (
+                "KEDATA_VHP synthetic motion (humerus raised 1 to 140 deg in the 30 deg plane): the girdle is still up "
+                f"to {elevation_deg[first_moving - 1]:.1f} deg, then moves. Samples from {RHYTHM_FIRST_ELEVATION_DEG:g} "
+                "deg on (the still ones before are equal); the source's motion starts with a slope jump, which the C2 "
+                "fit eases in over the first knots."
+            ),
+            "elevation_rad": np.radians(elevation_deg[keep]).round(7).tolist(),
+            "clavicle_angles_rad": angles[keep, 0:3].round(7).tolist(),
+            "scapula_angles_rad": angles[keep, 3:6].round(7).tolist(),
+        },
+    }
+
+
+def build(data: dict, which: str) -> dict:
+    by_id = {m["id"]: m for m in data["muscles"]}
+    muscles = {}
+    if which == "default":
+        for item in data["seed_11_muscles"]["list"]:
+            m = by_id[item["id"]]
+            if "represents_whole_muscle" in item:
+                note = (f"This one line carries the whole muscle ({', '.join(item['represents_whole_muscle'])}): "
+                        "lumped PCSA and Fmax of its three lines.")
+                muscles[m["id"]] = muscle_entry(m, item["INFERRED_lumped_pcsa_m2"], item["INFERRED_lumped_fmax_N"], note)
+            else:
+                muscles[m["id"]] = muscle_entry(m, m["pcsa_m2"], m["fmax_N"], "")
+        description = ("The paper's 11 muscle lines spanning the GH joint (seed_11_muscles of the data set); "
+                       "pectoralis major and latissimus dorsi as one line each carrying the whole muscle.")
+    else:
+        for m in data["muscles"]:
+            if m["mwdata_index_1based"] in FULL_LINES:
+                muscles[m["id"]] = muscle_entry(m, m["pcsa_m2"], m["fmax_N"], "")
+        description = "All 15 muscle lines of the data set that span the GH joint (MWDATA entries 14-28)."
+    meta = data["meta"]
+    doc = {
+        "schema_version": 1,
+        "name": which,
+        "description": description,
+        "source": {
+            "credit": CREDIT,
+            "data": f"{meta['source_repository']}, re-packaged in SI (shoulder_model.json)",
+            "licence_of_source": meta["licence_of_source"],
+            "generated_by": "tools/make_models.py",
+            "body_mass": ("Not in the data set: the arm mass divided by Dempster's (1955) whole-arm mass fraction "
+                          f"{ARM_MASS_FRACTION}; used only to report joint forces in % body weight."),
+        },
+    }
+    doc.update(common_sections(data))
+    doc["muscles"] = muscles
+    return doc
+
+
+HEADER = """glenosim model file (schema_version 1). SI units: every key names its unit (m, N, kg, rad, m^2).
+Frames (right shoulder): thorax origin IJ, x right/lateral, y anterior, z superior; clavicle origin SC;
+scapula origin AA; humerus origin GH, z proximal along the shaft. Positions are in the frame of the body named.
+Edit freely (e.g. halve a muscle's pcsa_m2 and max_force_N, delete a [muscles.X] table) and load with
+`glenosim ... --model FILE`. Generated by tools/make_models.py from the EPFL shoulder model data set
+(Sarshari et al. 2021, Sci Rep 11:20806; Ingram 2015, EPFL thesis)."""
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("json", nargs="?", default=str(DEFAULT_JSON), help="the data set's shoulder_model.json")
+    parser.add_argument("--out", default=str(DEFAULT_OUT), help="output folder")
+    args = parser.parse_args(argv)
+    data = json.loads(Path(args.json).read_text())
+    for which in ("default", "full"):
+        path = Path(args.out) / f"{which}.toml"
+        path.write_text(to_toml(build(data, which), HEADER))
+        print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
