@@ -1,0 +1,89 @@
+"""The ``glenosim`` command line: thin wrappers that parse, call the API and print.
+
+Bad input ends with a one-line message naming the file and field (exit status 2), never a traceback.
+"""
+
+import argparse
+import sys
+
+from . import __version__
+from .errors import InputError
+
+
+def _add_model_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--model", default="default", metavar="default|full|FILE",
+                   help="shipped model name or a model file (TOML); default: %(default)s")
+
+
+def _cmd_model_show(args) -> int:
+    from .model.load import load_model
+    from .reports import model_table
+
+    print(model_table(load_model(args.model)))
+    return 0
+
+
+def _cmd_geometry(args) -> int:
+    from .geometry.evaluate import geometry_on_poses
+
+    geometry_on_poses(args.poses, args.model, args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _cmd_moment_arms(args) -> int:
+    from .geometry.evaluate import moment_arms_along_elevation
+
+    written = moment_arms_along_elevation(args.model, args.out, args.plane, args.max_elevation, args.steps)
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="glenosim",
+        description="Forward-dynamics simulation of the human shoulder (EPFL shoulder model data set: "
+                    "Sarshari et al. 2021; Ingram 2015).",
+    )
+    parser.add_argument("--version", action="version", version=f"glenosim {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    model = sub.add_parser("model", help="inspect a model")
+    model_sub = model.add_subparsers(dest="model_command", required=True, metavar="ACTION")
+    show = model_sub.add_parser("show", help="table of bodies, muscles, obstacles, PCSA and F_max")
+    _add_model_option(show)
+    show.set_defaults(func=_cmd_model_show)
+
+    geo = sub.add_parser("geometry", help="muscle lengths and GH moment arms on given bone poses (CSV in, CSV out)",
+                         description="POSES.csv has one row per pose with the rotation matrices of clavicle, scapula "
+                                     "and humerus relative to the thorax, row-major, columns clavicle_R11 .. "
+                                     "humerus_R33. The output has <MUSCLE>_length (m), <MUSCLE>_r_x/_r_y/_r_z (GH "
+                                     "moment-arm vector in the thorax frame, m) and <MUSCLE>_status per pose.")
+    geo.add_argument("poses", metavar="POSES.csv")
+    _add_model_option(geo)
+    geo.add_argument("--out", default="arms.csv", help="output CSV (default: %(default)s)")
+    geo.set_defaults(func=_cmd_geometry)
+
+    arms = sub.add_parser("moment-arms", help="moment arms along an elevation of the arm, as CSV and a PNG plot")
+    _add_model_option(arms)
+    arms.add_argument("--plane", type=float, default=30.0, help="plane of elevation, deg (default: %(default)s)")
+    arms.add_argument("--max-elevation", type=float, default=150.0, help="deg (default: %(default)s)")
+    arms.add_argument("--steps", type=int, default=151, help="number of poses (default: %(default)s)")
+    arms.add_argument("--out", default="glenosim-out", help="output folder (default: %(default)s)")
+    arms.set_defaults(func=_cmd_moment_arms)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except InputError as exc:
+        print(f"glenosim: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
