@@ -1,0 +1,200 @@
+"""Compiled kernels of the rigid-arm dynamics about the GH centre.
+
+The arm (humerus, forearm and hand, elbow fixed) is one rigid body with orientation
+``R = humerus_rotation(q)`` (humerus to thorax) and angular velocity ``omega = E(q) qd`` (thorax frame), see
+:mod:`glenosim.kinematics.rotations`.  It turns about the GH centre O, which may move with the scapula:
+``x_O(q)`` (thorax frame, m) with Jacobian ``gh_jacobian = dx_O/dq`` (3 x 3, m/rad) and bias acceleration
+``gh_bias_acceleration = Jdot(q, qd) qd`` (m/s^2), both zero when GH is fixed.  The rhythm that moves O is
+treated as an ideal (workless) constraint and the scapula's own inertia is not part of this body.
+
+Kane's method with generalized speeds ``qd``: the COM ``x_c = x_O + r_c`` (``r_c = R com``) has partial
+velocities ``V_c = J - [r_c x] E``, the body has partial angular velocities ``E``.  With ``I_c = R I R^T`` the
+inertia about the COM in thorax axes, the equation of motion is::
+
+    M(q) qdd + C(q, qd) + G(q) = tau
+    M = E^T I_c E + m V_c^T V_c
+    C = E^T (I_c Edot qd + omega x I_c omega) + m V_c^T (a_O_bias + (Edot qd) x r_c + omega x (omega x r_c))
+    G = -m V_c^T g
+
+Sign convention: the generalized forces ``tau`` (N m) stand on the right-hand side, ``tau = B F + reserves``;
+the paper's Eq. 4 moves ``B F`` to the left.  With ``J = 0``, ``M = E^T I_O E`` (``I_O`` about GH by the
+parallel-axis theorem) and ``G = -E^T (r_c x m g)``, the paper's Eq. 1.
+
+Every kernel takes C-contiguous float64 arrays (the wrappers in :mod:`glenosim.dynamics.rigid_arm` and
+:mod:`glenosim.dynamics.joint_reaction` validate and convert) and also runs as plain Python via ``.py_func``.
+"""
+
+import numpy as np
+from numba import njit
+
+from ..kinematics.rotations import humerus_rotation, partial_angular_velocities, partial_angular_velocities_dot
+
+
+@njit(cache=True)
+def lump_point_load(mass, com, inertia_com, load_mass, load_point):
+    """Lump a point mass rigidly fixed to the arm into the arm's mass, COM and central inertia.
+
+    ``com`` and ``load_point`` in the humerus frame (m), ``inertia_com`` about the COM in humerus axes (kg m^2).
+    Returns ``(mass, com, inertia_com)`` of the combined body (parallel-axis theorem about the new COM).
+    """
+    total = mass + load_mass
+    new_com = (mass * com + load_mass * load_point) / total
+    d_arm = com - new_com
+    d_load = load_point - new_com
+    trace_term = mass * (d_arm @ d_arm) + load_mass * (d_load @ d_load)
+    new_inertia = inertia_com.copy()
+    for i in range(3):
+        new_inertia[i, i] += trace_term
+        for j in range(3):
+            new_inertia[i, j] -= mass * d_arm[i] * d_arm[j] + load_mass * d_load[i] * d_load[j]
+    return total, new_com, new_inertia
+
+
+@njit(cache=True)
+def com_partial_velocities(r_com, E, gh_jacobian):
+    """Partial velocities of the COM, ``V_c = J - [r_c x] E`` (3 x 3, thorax frame, m/rad).
+
+    ``r_com``: GH centre to COM, thorax frame (m).
+    """
+    Vc = np.empty((3, 3))
+    for k in range(3):
+        Vc[:, k] = gh_jacobian[:, k] - np.cross(r_com, E[:, k])
+    return Vc
+
+
+@njit(cache=True)
+def mass_matrix_and_bias(q, qd, mass, com, inertia_com, gravity, gh_jacobian, gh_bias_acceleration):
+    """Mass matrix ``M`` (kg m^2), velocity term ``C`` and gravity term ``G`` (N m) of ``M qdd + C + G = tau``.
+
+    ``q`` (rad), ``qd`` (rad/s); ``mass`` (kg); ``com`` humerus frame (m); ``inertia_com`` about the COM,
+    humerus axes (kg m^2); ``gravity`` thorax frame (m/s^2); ``gh_jacobian`` (3 x 3, m/rad) and
+    ``gh_bias_acceleration`` (m/s^2) of the GH centre, thorax frame.
+    """
+    R = humerus_rotation(q)
+    E = partial_angular_velocities(q)
+    Ed = partial_angular_velocities_dot(q, qd)
+    r = R @ com
+    Ic = R @ inertia_com @ R.T
+    Vc = com_partial_velocities(r, E, gh_jacobian)
+    omega = E @ qd
+    alpha_bias = Ed @ qd
+    a_com_bias = gh_bias_acceleration + np.cross(alpha_bias, r) + np.cross(omega, np.cross(omega, r))
+    M = E.T @ Ic @ E + mass * (Vc.T @ Vc)
+    C = E.T @ (Ic @ alpha_bias + np.cross(omega, Ic @ omega)) + mass * (Vc.T @ a_com_bias)
+    G = -mass * (Vc.T @ gravity)
+    return M, C, G
+
+
+@njit(cache=True)
+def solve_spd(A, b):
+    """Solve ``A x = b`` for a symmetric positive definite ``A`` by Cholesky (lower triangle of ``A`` is read).
+
+    Raises ``ValueError`` if ``A`` is not positive definite.
+    """
+    n = b.shape[0]
+    L = np.zeros((n, n))
+    for j in range(n):
+        s = A[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            raise ValueError("matrix is not positive definite")
+        L[j, j] = np.sqrt(s)
+        for i in range(j + 1, n):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / L[j, j]
+    x = np.empty(n)
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * x[k]
+        x[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * x[k]
+        x[i] = s / L[i, i]
+    return x
+
+
+@njit(cache=True)
+def inverse_dynamics(q, qd, qdd, mass, com, inertia_com, gravity, gh_jacobian, gh_bias_acceleration):
+    """Generalized forces ``tau = M qdd + C + G`` (N m) that produce ``qdd`` (rad/s^2); arguments as
+    :func:`mass_matrix_and_bias`."""
+    M, C, G = mass_matrix_and_bias(q, qd, mass, com, inertia_com, gravity, gh_jacobian, gh_bias_acceleration)
+    return M @ qdd + C + G
+
+
+@njit(cache=True)
+def forward_dynamics(q, qd, tau, mass, com, inertia_com, gravity, gh_jacobian, gh_bias_acceleration):
+    """Accelerations ``qdd`` (rad/s^2) solving ``M qdd = tau - C - G``; ``tau`` in N m, other arguments as
+    :func:`mass_matrix_and_bias`."""
+    M, C, G = mass_matrix_and_bias(q, qd, mass, com, inertia_com, gravity, gh_jacobian, gh_bias_acceleration)
+    return solve_spd(M, tau - C - G)
+
+
+@njit(cache=True)
+def generalized_muscle_matrix(E, gh_jacobian, gh_centre, points, directions):
+    """Generalized-force matrix ``B`` (3 x n, m) of ``n`` muscle forces on the humerus: ``tau = B F``.
+
+    Muscle ``j`` pulls the humerus with ``F_j >= 0`` along the unit ``directions[j]`` at its first humerus-fixed
+    point ``points[j]`` (both thorax frame, ``points`` in m; arrays n x 3).  With ``rho_j = x_j - x_O``::
+
+        B[:, j] = E^T (rho_j x n_j) + J^T n_j
+
+    This is the pull on the humerus only.  Where the rope's other end (or an obstacle it presses on) moves
+    with the scapula, that end's partial velocities add their own term; the whole is ``-dL/dq`` of the path.
+    """
+    n = points.shape[0]
+    B = np.empty((3, n))
+    for j in range(n):
+        rx = points[j, 0] - gh_centre[0]
+        ry = points[j, 1] - gh_centre[1]
+        rz = points[j, 2] - gh_centre[2]
+        nx = directions[j, 0]
+        ny = directions[j, 1]
+        nz = directions[j, 2]
+        mx = ry * nz - rz * ny
+        my = rz * nx - rx * nz
+        mz = rx * ny - ry * nx
+        for i in range(3):
+            B[i, j] = (
+                E[0, i] * mx + E[1, i] * my + E[2, i] * mz
+                + gh_jacobian[0, i] * nx + gh_jacobian[1, i] * ny + gh_jacobian[2, i] * nz
+            )
+    return B
+
+
+@njit(cache=True)
+def com_acceleration(q, qd, qdd, com, gh_jacobian, gh_bias_acceleration):
+    """Acceleration of the arm's COM (thorax frame, m/s^2)::
+
+        a_c = J qdd + a_O_bias + (E qdd + Edot qd) x r_c + omega x (omega x r_c)
+
+    ``com`` humerus frame (m); other arguments as :func:`mass_matrix_and_bias`.
+    """
+    R = humerus_rotation(q)
+    E = partial_angular_velocities(q)
+    Ed = partial_angular_velocities_dot(q, qd)
+    r = R @ com
+    omega = E @ qd
+    alpha = E @ qdd + Ed @ qd
+    return gh_jacobian @ qdd + gh_bias_acceleration + np.cross(alpha, r) + np.cross(omega, np.cross(omega, r))
+
+
+@njit(cache=True)
+def joint_reaction(q, qd, qdd, mass, com, gravity, gh_jacobian, gh_bias_acceleration, forces, directions):
+    """Force the humerus exerts on the glenoid (thorax frame, N), from Newton's law on the arm.
+
+    The scapula pushes the humerus with ``m a_c - (sum_j F_j n_j + m g)``; this returns its negative.
+    ``forces`` (n, N) and unit ``directions`` (n x 3, thorax frame) of the muscle pulls on the humerus; pure
+    reserve moments add no force.  ``qdd`` must be the arm's actual acceleration (rad/s^2).
+    """
+    a_c = com_acceleration(q, qd, qdd, com, gh_jacobian, gh_bias_acceleration)
+    reaction = mass * (gravity - a_c)
+    for j in range(forces.shape[0]):
+        for i in range(3):
+            reaction[i] += forces[j] * directions[j, i]
+    return reaction
