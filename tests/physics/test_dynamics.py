@@ -133,7 +133,8 @@ def test_lumped_load_keeps_mass_com_and_inertia_about_gh():
     assert total == pytest.approx(mass + load_mass, rel=1e-15)
     np.testing.assert_allclose(total * new_com, mass * com + load_mass * load_point, rtol=0, atol=1e-14)
     for point in (np.zeros(3), np.array([1.0, -2.0, 0.5])):
-        expected = inertia_about(point, mass, com, inertia) + inertia_about(point, load_mass, load_point, np.zeros((3, 3)))
+        load_inertia = inertia_about(point, load_mass, load_point, np.zeros((3, 3)))
+        expected = inertia_about(point, mass, com, inertia) + load_inertia
         np.testing.assert_allclose(inertia_about(point, total, new_com, new_inertia), expected, rtol=0, atol=1e-13)
 
 
@@ -174,14 +175,26 @@ def integrate(body, gravity, moving_gh, C_scale=1.0):
     return sol
 
 
+# Two arms for the free motions: a small one and one shaped like the data set's lumped arm (kg, m, kg m^2).
+SMALL_ARM = (
+    2.5,
+    np.array([0.01, 0.02, -0.25]),
+    np.array([[0.03, 0.002, -0.001], [0.002, 0.028, 0.004], [-0.001, 0.004, 0.006]]),
+)
+DATA_LIKE_ARM = (
+    3.5,
+    np.array([0.013, 0.023, -0.274]),
+    np.array([[0.096, -0.0014, 0.0073], [-0.0014, 0.093, 0.016], [0.0073, 0.016, 0.0098]]),
+)
+
 # Energy is conserved to the integrator's accuracy: DOP853 keeps each step's error below about rtol times the
-# state, and the errors of a few hundred steps add up; 1000 rtol bounds that with margin.
+# state, and the errors of its (here fewer than 200) steps add up; 1000 rtol bounds that with margin.
 ENERGY_TOLERANCE = 1e3 * RTOL_IVP
 
 
 def test_free_motion_conserves_kinetic_energy_and_angular_momentum():
     """No gravity, no muscles, GH fixed: 0.5 qd^T M qd and the angular momentum about GH stay constant."""
-    body = (2.5, np.array([0.01, 0.02, -0.25]), np.array([[0.03, 0.002, -0.001], [0.002, 0.028, 0.004], [-0.001, 0.004, 0.006]]))
+    body = SMALL_ARM
     sol = integrate(body, NO_GRAVITY, moving_gh=False)
     kinetic, momentum = [], []
     for y in sol.y.T:
@@ -202,7 +215,7 @@ def test_free_motion_conserves_kinetic_energy_and_angular_momentum():
 
 def test_free_motion_with_gravity_and_moving_gh_conserves_total_energy():
     """The rhythm is scleronomic, so kinetic plus potential energy is conserved with gravity and a moving GH."""
-    body = (3.5, np.array([0.013, 0.023, -0.274]), np.array([[0.096, -0.0014, 0.0073], [-0.0014, 0.093, 0.016], [0.0073, 0.016, 0.0098]]))
+    body = DATA_LIKE_ARM
     sol = integrate(body, EARTH_GRAVITY, moving_gh=True)
     total = np.array([energy(y, body, EARTH_GRAVITY, True) for y in sol.y.T])
     kinetic_swing = np.ptp([energy(y, body, NO_GRAVITY, True) for y in sol.y.T])
@@ -213,7 +226,7 @@ def test_free_motion_with_gravity_and_moving_gh_conserves_total_energy():
 
 def test_energy_check_detects_a_missing_velocity_term():
     """The conservation test can fail: without C the same motion does not conserve energy."""
-    body = (3.5, np.array([0.013, 0.023, -0.274]), np.array([[0.096, -0.0014, 0.0073], [-0.0014, 0.093, 0.016], [0.0073, 0.016, 0.0098]]))
+    body = DATA_LIKE_ARM
     sol = integrate(body, EARTH_GRAVITY, moving_gh=True, C_scale=0.0)
     total = np.array([energy(y, body, EARTH_GRAVITY, True) for y in sol.y.T])
     assert np.abs(total - total[0]).max() / np.abs(total).max() > 1e3 * ENERGY_TOLERANCE
@@ -227,7 +240,9 @@ def test_static_joint_reaction_by_hand():
     expected = np.array([-100.0, 30.0, 20.38])
     q = np.array([0.3, -0.5, 1.0])
     for gh in ((None, None), (gh_jacobian(q), gh_bias(q, np.zeros(3)))):
-        reaction = joint_reaction(q, np.zeros(3), np.zeros(3), 2.0, [0.0, 0.01, -0.3], forces, directions, EARTH_GRAVITY, *gh)
+        reaction = joint_reaction(
+            q, np.zeros(3), np.zeros(3), 2.0, [0.0, 0.01, -0.3], forces, directions, EARTH_GRAVITY, *gh
+        )
         np.testing.assert_allclose(reaction, expected, rtol=0, atol=1e-12)
 
 
@@ -316,11 +331,13 @@ def test_express_in_scapula_frame():
     local = express_in_scapula_frame(vectors, scapula_R)
     np.testing.assert_allclose(np.einsum("tij,tj->ti", scapula_R, local), vectors, rtol=0, atol=1e-14)
     # A vector along the scapula's own x axis has components (|v|, 0, 0).
-    np.testing.assert_allclose(express_in_scapula_frame(2.0 * scapula_R[0][:, 0], scapula_R[0]), [2.0, 0.0, 0.0], atol=1e-15)
+    along_x = express_in_scapula_frame(2.0 * scapula_R[0][:, 0], scapula_R[0])
+    np.testing.assert_allclose(along_x, [2.0, 0.0, 0.0], rtol=0, atol=1e-15)
 
 
 def test_bad_input_names_the_argument():
-    body = (3.5, np.zeros(3), np.eye(3) * 0.01)
+    rest = np.zeros(3)
+    body = (3.5, rest, np.eye(3) * 0.01)
     with pytest.raises(InputError, match=r"mass_matrix_and_bias\(q=...\)"):
         mass_matrix_and_bias(np.zeros(2), np.zeros(3), *body)
     with pytest.raises(InputError, match=r"forward_dynamics\(qd=...\).*finite"):
@@ -328,11 +345,11 @@ def test_bad_input_names_the_argument():
     with pytest.raises(InputError, match=r"inverse_dynamics\(mass=...\)"):
         inverse_dynamics(np.zeros(3), np.zeros(3), np.zeros(3), 0.0, np.zeros(3), np.eye(3))
     with pytest.raises(InputError, match="symmetric"):
-        mass_matrix_and_bias(np.zeros(3), np.zeros(3), 3.5, np.zeros(3), [[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+        mass_matrix_and_bias(rest, rest, 3.5, rest, [[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
     with pytest.raises(InputError, match=r"joint_reaction\(directions=...\) row 1.*unit"):
-        joint_reaction(np.zeros(3), np.zeros(3), np.zeros(3), 3.5, np.zeros(3), [1.0, 1.0], [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0]])
+        joint_reaction(rest, rest, rest, 3.5, rest, [1.0, 1.0], [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0]])
     with pytest.raises(InputError, match=r"joint_reaction\(forces=...\)"):
-        joint_reaction(np.zeros(3), np.zeros(3), np.zeros(3), 3.5, np.zeros(3), [1.0], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+        joint_reaction(rest, rest, rest, 3.5, rest, [1.0], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     with pytest.raises(InputError, match=r"lump_point_load\(load_mass=...\)"):
         lump_point_load(*body, -1.0, np.zeros(3))
 
