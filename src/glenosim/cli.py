@@ -32,11 +32,18 @@ def _cmd_geometry(args) -> int:
 
 
 def _cmd_moment_arms(args) -> int:
-    from .geometry.evaluate import moment_arms_along_elevation
+    from pathlib import Path
 
-    written = moment_arms_along_elevation(args.model, args.out, args.plane, args.max_elevation, args.steps)
-    for path in written:
-        print(f"wrote {path}")
+    import numpy as np
+
+    from .geometry.evaluate import moment_arms_along_elevation
+    from .plotting.moment_arms import plot_moment_arms
+
+    csv_path, model, elev, gen = moment_arms_along_elevation(args.model, args.out, args.plane, args.max_elevation,
+                                                             args.steps)
+    png_path = plot_moment_arms(Path(args.out) / "moment_arms.png", np.degrees(elev), gen, model.muscle_names,
+                                model.name, args.plane)
+    print(f"wrote {csv_path}\nwrote {png_path}")
     return 0
 
 

@@ -1,0 +1,144 @@
+"""Muscle geometry on poses given by the user, and along an arm elevation (the ``geometry`` and ``moment-arms``
+commands).
+
+Poses CSV: one row per pose with the rotation matrices (bone to thorax, row-major) of the clavicle, scapula and
+humerus, columns ``clavicle_R11 .. clavicle_R33``, ``scapula_R11 ..``, ``humerus_R11 ..``; other columns are
+ignored.  Bone positions follow the chain: clavicle at SC, scapula at AC, humerus at GH.
+"""
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..kinematics.girdle import kinematics_arrays, shoulder_pose
+from ..kinematics.pose import chain_pose
+from ..kinematics.rotations import COORDINATE_NAMES, coordinates_from_rotation, partial_angular_velocities, \
+    rotation_from_isb
+from ..model.load import load_model
+from ..model.spec import Model
+from ..results.atomic import atomic_write_text
+from .paths import evaluate, moment_arm_matrix
+from .status import STATUS_TEXT
+
+BONES = ("clavicle", "scapula", "humerus")
+MATRIX_COLUMNS = {b: [f"{b}_R{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3)] for b in BONES}
+ORTHONORMAL_TOL = 1e-6
+
+
+def read_poses(path: str | Path) -> np.ndarray:
+    """Rotation matrices (n_poses, 3 bones, 3, 3) from a poses CSV, each checked to be a proper rotation."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(str(path), "a poses CSV file", "no such file")
+    with path.open(newline="") as f:
+        reader = csv.DictReader(f)
+        header = reader.fieldnames or []
+        missing = [c for cols in MATRIX_COLUMNS.values() for c in cols if c not in header]
+        if missing:
+            raise InputError(f"{path}: header", f"columns {', '.join(missing[:3])}{' ...' if len(missing) > 3 else ''}",
+                             f"columns {', '.join(header[:6])}{' ...' if len(header) > 6 else ''}")
+        poses = []
+        for line, row in enumerate(reader, start=2):
+            mats = np.empty((3, 3, 3))
+            for b, bone in enumerate(BONES):
+                for k, col in enumerate(MATRIX_COLUMNS[bone]):
+                    try:
+                        value = float(row[col])
+                    except (TypeError, ValueError):
+                        raise InputError(f"{path}: line {line}, column {col}", "a number", repr(row[col])) from None
+                    if not np.isfinite(value):
+                        raise InputError(f"{path}: line {line}, column {col}", "a finite number", repr(row[col]))
+                    mats[b].flat[k] = value
+                deviation = np.abs(mats[b].T @ mats[b] - np.eye(3)).max()
+                if deviation > ORTHONORMAL_TOL or np.linalg.det(mats[b]) < 0:
+                    raise InputError(f"{path}: line {line}, {bone}_R11..R33",
+                                     f"a rotation matrix (orthonormal to {ORTHONORMAL_TOL:g}, determinant +1)",
+                                     f"|R^T R - I| = {deviation:.2g}, det = {np.linalg.det(mats[b]):.3g}")
+            poses.append(mats)
+    if not poses:
+        raise InputError(str(path), "at least one pose row", "none")
+    return np.array(poses)
+
+
+def _chain_landmarks(model: Model):
+    return (model.landmark("thorax", "SC") - model.landmark("clavicle", "SC"), model.landmark("clavicle", "AC"),
+            model.landmark("scapula", "AC"), model.landmark("scapula", "GH") - model.landmark("humerus", "GH"))
+
+
+def _status_note(status: np.ndarray, names) -> str:
+    bad = [(names[j], STATUS_TEXT[int(s)]) for j, s in enumerate(status) if s < 0]
+    return "; ".join(f"{n}: {t}" for n, t in bad)
+
+
+def geometry_on_poses(poses_csv: str | Path, model_name: str | Path, out_csv: str | Path) -> Path:
+    """Write per pose and muscle the path length (m), GH moment-arm vector (thorax frame, m) and wrap status."""
+    model = load_model(model_name)
+    rotations = read_poses(poses_csv)
+    landmarks = _chain_landmarks(model)
+    names = model.muscle_names
+    header = ["pose"] + [f"{m}_{q}" for m in names for q in ("length", "r_x", "r_y", "r_z", "status")]
+    rows = []
+    failures = []
+    for i, (Rc, Rs, Rh) in enumerate(rotations):
+        body_R, body_origin = chain_pose(Rc, Rs, Rh, *landmarks)
+        g = evaluate(body_R, body_origin, model.arrays)
+        if np.any(g.status < 0):
+            failures.append(f"pose {i}: {_status_note(g.status, names)}")
+        row = [str(i)]
+        for j in range(len(names)):
+            row += [f"{g.length[j]:.9g}", *(f"{v:.9g}" for v in g.arm[j]), str(int(g.status[j]))]
+        rows.append(row)
+    text = ",".join(header) + "\n" + "\n".join(",".join(r) for r in rows) + "\n"
+    out = Path(out_csv)
+    atomic_write_text(out, text)
+    for f in failures:
+        print(f"glenosim: warning: wrapping failed, straight line used: {f}")
+    return out
+
+
+def elevation_sweep(model: Model, plane: float, max_elevation: float, steps: int):
+    """Geometry along an elevation in the ISB plane ``plane`` (rad) from 0 to ``max_elevation`` (rad), no axial
+    rotation from the plane-corrected neutral.  Returns elevations, lengths (k, n), GH moment arms (k, n, 3)
+    and generalized moment arms B (k, 3, n, girdle held still), plus statuses (k, n)."""
+    kin = kinematics_arrays(model)
+    elev = np.linspace(0.0, max_elevation, steps)
+    n = model.n_muscles
+    length, arm, gen, status = np.empty((steps, n)), np.empty((steps, n, 3)), np.empty((steps, 3, n)), \
+        np.empty((steps, n), dtype=int)
+    body_R, body_origin, J, bias = np.empty((4, 3, 3)), np.empty((4, 3)), np.empty((3, 3)), np.empty(3)
+    for k, th in enumerate(elev):
+        q = coordinates_from_rotation(rotation_from_isb(plane, th, -plane))
+        shoulder_pose(kin, q, np.zeros(3), body_R, body_origin, J, bias)
+        g = evaluate(body_R, body_origin, model.arrays)
+        length[k], arm[k], status[k] = g.length, g.arm, g.status
+        gen[k] = moment_arm_matrix(partial_angular_velocities(q), g.arm)
+    return elev, length, arm, gen, status
+
+
+def moment_arms_along_elevation(model_name, out_dir, plane_deg: float, max_elevation_deg: float, steps: int):
+    """Write ``moment_arms.csv`` along an elevation; returns its path, the model and the sweep's arrays."""
+    if not 0 < max_elevation_deg <= 170:
+        raise InputError("--max-elevation", "an elevation in (0, 170] deg", f"{max_elevation_deg:g}")
+    if steps < 2:
+        raise InputError("--steps", "at least 2 poses", str(steps))
+    model = load_model(model_name)
+    elev, length, arm, gen, status = elevation_sweep(model, np.radians(plane_deg), np.radians(max_elevation_deg),
+                                                     steps)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    names = model.muscle_names
+    header = ["elevation_deg"] + [f"{m}_{q}" for m in names for q in
+                                  ("length_m", "r_x_m", "r_y_m", "r_z_m",
+                                   *(f"B_{c}_m" for c in COORDINATE_NAMES), "status")]
+    lines = [",".join(header)]
+    for k in range(steps):
+        row = [f"{np.degrees(elev[k]):.6g}"]
+        for j in range(len(names)):
+            row += [f"{length[k, j]:.9g}", *(f"{v:.9g}" for v in arm[k, j]), *(f"{v:.9g}" for v in gen[k, :, j]),
+                    str(int(status[k, j]))]
+        lines.append(",".join(row))
+    csv_path = out / "moment_arms.csv"
+    atomic_write_text(csv_path, "\n".join(lines) + "\n")
+    return csv_path, model, elev, gen
