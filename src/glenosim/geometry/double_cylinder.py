@@ -1,0 +1,108 @@
+"""Wrapping over two one-sided cylinders in series (Garner & Pandy 2000; EPFL data set WRAPPING.md).
+
+Cylinder 1 (U) lies on the P side, cylinder 2 (V) on the S side.  The path is P -> Q1 -> (helix on U) -> G ->
+straight bridge -> H -> (helix on V) -> T2 -> S, with G = T1 and H = Q2.  G and H come from the source's
+fixed-point iteration: wrap P -> H over U, take its exit point as G (P if U is inactive); wrap G -> S over V, take
+its entry point as the new H (S if V is inactive); repeat until H moves less than ``FIXED_POINT_TOLERANCE``.  At
+the fixed point the bridge is tangent to both helices, so the path is a geodesic.  The iteration starts from
+H = S (the source starts from an arbitrary point on V) and is capped at ``FIXED_POINT_MAX_PASSES`` passes, after
+which it fails with ``NOT_CONVERGED`` rather than silently.  Which cylinders are active is read from the last pass.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import status as st
+from ._vector import all_finite, distance, store, sub, unit_or_zero, vec
+from .cylinder import cylinder_absolute
+
+FIXED_POINT_TOLERANCE = 1e-10  # m (the source's 1e-7 mm)
+FIXED_POINT_MAX_PASSES = 200
+
+
+@njit(cache=True)
+def _is_reduced(status):
+    return status == st.WRAPPED_RADIUS_REDUCED or status == st.NO_WRAP_RADIUS_REDUCED
+
+
+@njit(cache=True)
+def _combine_status(reduced, wrapped):
+    if wrapped:
+        return st.WRAPPED_RADIUS_REDUCED if reduced else st.WRAPPED
+    return st.NO_WRAP_RADIUS_REDUCED if reduced else st.NO_WRAP
+
+
+@njit(cache=True)
+def double_cylinder_absolute(P, S, C1, z1, R1, C2, z2, R2):
+    """Double-cylinder wrap on tuples (one frame, m).
+
+    Returns ``(status, length, (q1, t1, q2, t2), (tq1, tt1, tq2, tt2), active1, active2)``: the contact points and
+    the unit path tangents there (pointing from P toward S).  An inactive cylinder's contact points collapse onto
+    the neighbouring end point (P for U, S for V); a failed wrap returns the straight line.
+    """
+    straight = distance(P, S)
+    line = unit_or_zero(sub(S, P))
+    fail_points = (P, P, S, S)
+    fail_tangents = (line, line, line, line)
+    if not (all_finite(P) and all_finite(S) and math.isfinite(R1) and math.isfinite(R2)):
+        return st.NON_FINITE_INPUT, straight, fail_points, fail_tangents, False, False
+    H = S
+    converged = False
+    s1 = s2 = st.NO_WRAP
+    L1 = L2 = 0.0
+    q1 = G = P
+    t2 = S
+    tq1 = tt1 = tq2 = tt2 = line
+    for _ in range(FIXED_POINT_MAX_PASSES):
+        s1, L1, q1, G, tq1, tt1 = cylinder_absolute(P, H, C1, z1, R1)
+        if s1 < 0:
+            return s1, straight, fail_points, fail_tangents, False, False
+        if not st.is_wrapped(s1):
+            q1 = G = P
+        s2, L2, H_new, t2, tq2, tt2 = cylinder_absolute(G, S, C2, z2, R2)
+        if s2 < 0:
+            return s2, straight, fail_points, fail_tangents, False, False
+        if not st.is_wrapped(s2):
+            H_new = t2 = S
+        moved = distance(H_new, H)
+        H = H_new
+        if moved < FIXED_POINT_TOLERANCE:
+            converged = True
+            break
+    if not converged:
+        return st.NOT_CONVERGED, straight, fail_points, fail_tangents, False, False
+    active1 = st.is_wrapped(s1)
+    active2 = st.is_wrapped(s2)
+    reduced = _is_reduced(s1) or _is_reduced(s2)
+    if active1 and active2:
+        length = L1 - distance(G, H) + L2
+        return _combine_status(reduced, True), length, (q1, G, H, t2), (tq1, tt1, tq2, tt2), True, True
+    if active1:
+        s1, L1, q1, G, tq1, tt1 = cylinder_absolute(P, S, C1, z1, R1)
+        if s1 < 0 or not st.is_wrapped(s1):
+            return s1, straight, fail_points, fail_tangents, False, False
+        return s1, L1, (q1, G, S, S), (tq1, tt1, line, line), True, False
+    if active2:
+        return s2, L2, (P, P, H, t2), (line, line, tq2, tt2), False, True
+    return _combine_status(reduced, False), straight, fail_points, fail_tangents, False, False
+
+
+@njit(cache=True)
+def wrap_double_cylinder(P, S, C1, z1, R1, C2, z2, R2):
+    """Wrap the straight line P -> S over cylinder 1 (U, P side) then cylinder 2 (V, S side).
+
+    P, S: end points; C1, C2: points on the axes; z1, z2: axis directions (float64[3], one common frame, m);
+    R1, R2: signed radii, m (sign: turning sense, as in :func:`~glenosim.geometry.cylinder.wrap_cylinder`).
+    Returns ``(status, length, Q1, T1, Q2, T2, active1, active2)``: a :mod:`~glenosim.geometry.status` code,
+    the whole P -> S length (m), entry/exit contact points on U and on V (float64[3]; T1 is G and Q2 is H of
+    WRAPPING.md; an inactive cylinder's points collapse onto P for U, S for V), and which cylinders are touched.
+    """
+    status, length, contacts, _, a1, a2 = double_cylinder_absolute(
+        vec(P), vec(S), vec(C1), vec(z1), R1, vec(C2), vec(z2), R2
+    )
+    points = np.empty((4, 3))
+    for i in range(4):
+        store(points[i], contacts[i])
+    return status, length, points[0], points[1], points[2], points[3], a1, a2

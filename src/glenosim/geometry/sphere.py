@@ -1,0 +1,91 @@
+"""Wrapping over a sphere (Garner & Pandy 2000; EPFL data set WRAPPING.md).
+
+The path lies in the plane through the centre C and the end points P and S and follows the great circle the
+short way round, so the sphere is active exactly when the segment PS passes closer to C than the radius.  The
+sign of the radius is ignored.  Arc angles come from atan2.
+"""
+
+import math
+
+from numba import njit
+
+from . import status as st
+from ._vector import (
+    POINT_TOLERANCE,
+    add,
+    all_finite,
+    combine,
+    cross,
+    distance,
+    dot,
+    norm,
+    scale,
+    sub,
+    to_array,
+    unit_or_zero,
+    vec,
+)
+
+# sin of the angle P-C-S below which P, C and S count as collinear (the wrapping plane is then undefined)
+COLLINEAR_SINE = 1e-9
+
+
+@njit(cache=True)
+def sphere_core(p, s, R):
+    """Wrap p -> s over the sphere of radius ``|R|`` (m) centred at the origin.
+
+    ``p``, ``s``: end points relative to the centre (tuples, m).  Returns ``(status, length, q, t)`` with the
+    entry/exit contact points relative to the centre (``q = p``, ``t = s`` when straight or failed) and
+    ``tq``/``tt`` the unit path tangents there, pointing from p toward s, i.e. ``(status, length, q, t, tq, tt)``.
+    Applies the source's radius safeguard (3-D distance to the centre).
+    """
+    rho = norm(p)
+    sig = norm(s)
+    straight = distance(p, s)
+    line = unit_or_zero(sub(s, p))
+    if rho <= POINT_TOLERANCE or sig <= POINT_TOLERANCE:
+        return st.END_POINT_ON_AXIS, straight, p, s, line, line
+    r = abs(R)
+    reduced = False
+    if min(rho, sig) < r:
+        r = min(rho, sig)
+        reduced = True
+    a = math.sqrt(max(rho * rho - r * r, 0.0))
+    c = math.sqrt(max(sig * sig - r * r, 0.0))
+    normal = cross(p, s)
+    n_len = norm(normal)
+    gamma = math.atan2(n_len, dot(p, s))
+    phi = gamma - math.atan2(a, r) - math.atan2(c, r)
+    if phi < 0.0:
+        return (st.NO_WRAP_RADIUS_REDUCED if reduced else st.NO_WRAP), straight, p, s, line, line
+    if n_len <= COLLINEAR_SINE * rho * sig:
+        return st.COLLINEAR, straight, p, s, line, line
+    nh = scale(1.0 / n_len, normal)
+    q = combine(r * r / (rho * rho), p, r * a / (rho * rho), cross(nh, p))
+    t = combine(r * r / (sig * sig), s, -r * c / (sig * sig), cross(nh, s))
+    length = a + r * phi + c
+    tq = unit_or_zero(cross(nh, q))
+    tt = unit_or_zero(cross(nh, t))
+    return (st.WRAPPED_RADIUS_REDUCED if reduced else st.WRAPPED), length, q, t, tq, tt
+
+
+@njit(cache=True)
+def sphere_absolute(P, S, C, R):
+    """:func:`sphere_core` on absolute points (tuples, one frame)."""
+    if not (all_finite(P) and all_finite(S) and all_finite(C) and math.isfinite(R)):
+        line = unit_or_zero(sub(S, P))
+        return st.NON_FINITE_INPUT, distance(P, S), P, S, line, line
+    status, length, q, t, tq, tt = sphere_core(sub(P, C), sub(S, C), R)
+    return status, length, add(q, C), add(t, C), tq, tt
+
+
+@njit(cache=True)
+def wrap_sphere(P, S, C, R):
+    """Wrap the straight line P -> S over a sphere.
+
+    P, S: end points; C: centre (float64[3], one common frame, m); R: radius, m (sign ignored).
+    Returns ``(status, length, Q, T)``: a :mod:`~glenosim.geometry.status` code, the whole P -> S length (m),
+    and the entry and exit contact points (float64[3]; P and S when the path is straight or the wrap failed).
+    """
+    status, length, q, t, _, _ = sphere_absolute(vec(P), vec(S), vec(C), R)
+    return status, length, to_array(q), to_array(t)

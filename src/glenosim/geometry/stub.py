@@ -1,0 +1,224 @@
+"""Wrapping over a stub: a cylinder of radius |R| along -z from the centre C, capped on the +z side by a
+hemisphere of the same radius centred at C (Garner & Pandy 2000; EPFL data set WRAPPING.md).
+
+The cases follow the source.  The end point with the larger height along z is taken as the upper one; when that
+is P rather than S the two are swapped and the cylinder's turning sense (sign of R) is flipped, and contact points
+are swapped back at the end.  Both ends above the junction plane z = 0: sphere wrap.  Both at or below: one-sided
+cylinder wrap.  Straddling: the cylinder alone (tried only if the upper point lies radially outside the cylinder)
+is accepted if it does not wrap or its contact points stay at z <= 0; else the sphere alone if it does not wrap
+or its contact points stay at z > 0; else the path runs as a helix on the cylinder up to a point W on the
+junction circle and on from W along a great circle of the sphere.
+
+W is where the path has no kink.  This kernel finds it as the root of dL/du (u: helix arc angle from the
+cylinder contact point), which is the source's kink equation, by Newton's method kept inside a sign-change
+bracket (so it cannot diverge), instead of the source's unguarded Newton solve with a retry in the opposite
+turning sense.  Radius safeguard as in the source: |R| is reduced to the smallest distance of an end point from
+the axis, using the 3-D distance from C for a point on the sphere side.
+"""
+
+import math
+
+from numba import njit
+
+from . import status as st
+from ._vector import (
+    POINT_TOLERANCE,
+    add,
+    all_finite,
+    combine,
+    cross,
+    distance,
+    dot,
+    norm,
+    scale,
+    sub,
+    to_array,
+    unit_or_zero,
+    vec,
+)
+from .cylinder import cylinder_core, unit_axis
+from .sphere import sphere_core
+
+# Junction solve: stop when the bracket on the helix arc angle is narrower than this, rad.
+JUNCTION_TOLERANCE = 1e-13
+JUNCTION_MAX_ITERATIONS = 200
+
+
+@njit(cache=True)
+def _junction_slope(u, a, r, lz, hz, sig, u_h):
+    """dL/du / r and its derivative for the helix-then-great-circle path (see :func:`junction_core`)."""
+    A = a + r * u
+    w = A * A + lz * lz
+    sw = math.sqrt(w)
+    d = u - u_h
+    sd = math.sin(d)
+    v = hz * hz + sig * sig * sd * sd
+    sv = math.sqrt(v)
+    g = A / sw + sig * sd / sv
+    dg = r * lz * lz / (w * sw) + sig * math.cos(d) * hz * hz / (v * sv)
+    return g, dg
+
+
+@njit(cache=True)
+def _bracketed_root(lo, hi, a, r, lz, hz, sig, u_h):
+    """Root of the slope in [lo, hi] where it goes from negative to non-negative: (converged, u)."""
+    u = 0.5 * (lo + hi)
+    for _ in range(JUNCTION_MAX_ITERATIONS):
+        g, dg = _junction_slope(u, a, r, lz, hz, sig, u_h)
+        if g < 0.0:
+            lo = u
+        else:
+            hi = u
+        if hi - lo <= JUNCTION_TOLERANCE:
+            return True, 0.5 * (lo + hi)
+        u_new = u - g / dg if dg > 0.0 else 0.5 * (lo + hi)
+        if not (lo < u_new < hi):
+            u_new = 0.5 * (lo + hi)
+        if abs(u_new - u) <= JUNCTION_TOLERANCE:
+            return True, u_new
+        u = u_new
+    return False, u
+
+
+@njit(cache=True)
+def junction_core(l, h, z, r, sgn):
+    """Helix on the cylinder from the lower point ``l`` (z <= 0) to the junction circle, then great circle to
+    the upper point ``h`` (z > 0); travel l -> h turns in the sense ``sgn`` (+1: counter-clockwise about +z).
+
+    Points relative to C (tuples, m); ``r`` > 0 the radius, no end point inside.  With ``u`` the helix arc
+    angle and A = a + r u its unrolled in-plane length (a: in-plane tangent length from l), the length is
+    L(u) = sqrt(A^2 + l_z^2) + r (psi(u) - alpha_h) + sqrt(|h|^2 - r^2), psi the angle W-C-h.  dL/du = 0 is the
+    no-kink condition.  Returns ``(status, length, q, t, tq, tt)``: cylinder contact point q, sphere contact
+    point t and the unit path tangents there (pointing from l toward h).
+    """
+    lz = dot(l, z)
+    hz = dot(h, z)
+    lp = combine(1.0, l, -lz, z)
+    hp = combine(1.0, h, -hz, z)
+    rho = norm(lp)
+    sig = norm(hp)
+    straight = distance(l, h)
+    line = unit_or_zero(sub(h, l))
+    if sig <= POINT_TOLERANCE:
+        return st.NO_JUNCTION, straight, l, h, line, line
+    e1 = scale(1.0 / rho, lp)
+    e2 = cross(z, e1)
+    a = math.sqrt(max(rho * rho - r * r, 0.0))
+    alpha_l = math.atan2(a, r)
+    theta_h = math.atan2(dot(hp, e2), dot(hp, e1))
+    # azimuth of h ahead of the cylinder contact point, in the travel sense, in [0, 2 pi)
+    u_h = sgn * theta_h - alpha_l  # in (-3 pi / 2, pi]
+    if u_h < 0.0:
+        u_h += 2.0 * math.pi
+    # The slope increases on [u_h - pi/2, u_h] and is positive at u_h; look there first, then below.
+    u_mid = max(0.0, u_h - 0.5 * math.pi)
+    g_mid, _ = _junction_slope(u_mid, a, r, lz, hz, sig, u_h)
+    if g_mid < 0.0:
+        converged, u = _bracketed_root(u_mid, u_h, a, r, lz, hz, sig, u_h)
+    else:
+        g0, _ = _junction_slope(0.0, a, r, lz, hz, sig, u_h)
+        if u_mid > 0.0 and g0 < 0.0:
+            converged, u = _bracketed_root(0.0, u_mid, a, r, lz, hz, sig, u_h)
+        else:
+            return st.NO_JUNCTION, straight, l, h, line, line
+    if not converged:
+        return st.NOT_CONVERGED, straight, l, h, line, line
+    A = a + r * u
+    theta_q = sgn * alpha_l
+    theta_w = sgn * (alpha_l + u)
+    w = combine(r * math.cos(theta_w), e1, r * math.sin(theta_w), e2)
+    q_height = lz * r * u / A if A > 0.0 else lz
+    q_plane = combine(r * math.cos(theta_q), e1, r * math.sin(theta_q), e2)
+    q = add(q_plane, scale(q_height, z))
+    h_len = norm(h)
+    c = math.sqrt(max(h_len * h_len - r * r, 0.0))
+    alpha_h = math.atan2(c, r)
+    psi = math.atan2(norm(cross(w, h)), dot(w, h))
+    phi_sphere = psi - alpha_h
+    if phi_sphere < 0.0:
+        return st.NO_JUNCTION, straight, l, h, line, line
+    hh = scale(1.0 / h_len, h)
+    m = combine(1.0, w, -dot(w, hh), hh)
+    t = combine(r * math.cos(alpha_h), hh, r * math.sin(alpha_h) / norm(m), m)
+    length = math.sqrt(A * A + lz * lz) + r * phi_sphere + c
+    tq = unit_or_zero(combine(sgn * A / r, cross(z, q_plane), -lz, z))
+    tt = unit_or_zero(cross(unit_or_zero(cross(w, h)), t))
+    return st.WRAPPED, length, q, t, tq, tt
+
+
+@njit(cache=True)
+def stub_core(p, s, z, R):
+    """Wrap p -> s over the stub of signed radius ``R`` (m), centre at the origin, unit axis ``z``.
+
+    Points relative to the centre (tuples, m).  Returns ``(status, length, q, t, tq, tt)``, q/t the entry/exit
+    contact points seen from p (``q = p``, ``t = s`` when straight or failed) and the unit path tangents there,
+    pointing from p toward s.
+    """
+    swapped = dot(p, z) > dot(s, z)
+    if swapped:
+        l, h, sgn = s, p, (-1.0 if R >= 0.0 else 1.0)
+    else:
+        l, h, sgn = p, s, (1.0 if R >= 0.0 else -1.0)
+    lz = dot(l, z)
+    hz = dot(h, z)
+    sig = norm(combine(1.0, h, -hz, z))
+    d_l = norm(l) if lz > 0.0 else norm(combine(1.0, l, -lz, z))
+    d_h = norm(h) if hz > 0.0 else sig
+    line = unit_or_zero(sub(s, p))
+    if d_l <= POINT_TOLERANCE or d_h <= POINT_TOLERANCE:
+        return st.END_POINT_ON_AXIS, distance(p, s), p, s, line, line
+    r = abs(R)
+    reduced = False
+    if min(d_l, d_h) < r:
+        r = min(d_l, d_h)
+        reduced = True
+    if lz > 0.0:
+        status, length, q, t, tq, tt = sphere_core(l, h, r)
+    elif hz <= 0.0:
+        status, length, q, t, tq, tt = cylinder_core(l, h, z, sgn * r)
+    else:
+        status = st.NO_WRAP
+        accepted = False
+        if sig > r:
+            status, length, q, t, tq, tt = cylinder_core(l, h, z, sgn * r)
+            accepted = status < 0 or not st.is_wrapped(status) or dot(t, z) <= 0.0
+        if not accepted:
+            status, length, q, t, tq, tt = sphere_core(l, h, r)
+            accepted = status < 0 or not st.is_wrapped(status) or dot(q, z) > 0.0
+        if not accepted:
+            status, length, q, t, tq, tt = junction_core(l, h, z, r, sgn)
+    if status < 0:
+        return status, distance(p, s), p, s, line, line
+    if not st.is_wrapped(status):
+        return (st.NO_WRAP_RADIUS_REDUCED if reduced else st.NO_WRAP), distance(p, s), p, s, line, line
+    status = st.WRAPPED_RADIUS_REDUCED if reduced else st.WRAPPED
+    if swapped:
+        return status, length, t, q, scale(-1.0, tt), scale(-1.0, tq)
+    return status, length, q, t, tq, tt
+
+
+@njit(cache=True)
+def stub_absolute(P, S, C, z, R):
+    """:func:`stub_core` on absolute points (tuples, one frame); ``z`` need not be unit."""
+    line = unit_or_zero(sub(S, P))
+    if not (all_finite(P) and all_finite(S) and all_finite(C) and math.isfinite(R)):
+        return st.NON_FINITE_INPUT, distance(P, S), P, S, line, line
+    ok, zu = unit_axis(z)
+    if not ok:
+        return (st.NON_FINITE_INPUT if not all_finite(z) else st.ZERO_AXIS), distance(P, S), P, S, line, line
+    status, length, q, t, tq, tt = stub_core(sub(P, C), sub(S, C), zu, R)
+    return status, length, add(q, C), add(t, C), tq, tt
+
+
+@njit(cache=True)
+def wrap_stub(P, S, C, z, R):
+    """Wrap the straight line P -> S over a sphere-capped cylinder (stub).
+
+    P, S: end points; C: centre of the cap sphere; z: axis, pointing from the cylinder into the cap
+    (float64[3], one common frame, m); R: signed radius, m (sign: turning sense of the cylinder part, as in
+    :func:`~glenosim.geometry.cylinder.wrap_cylinder`).
+    Returns ``(status, length, Q, T)``: a :mod:`~glenosim.geometry.status` code, the whole P -> S length (m),
+    and the entry and exit contact points (float64[3]; P and S when the path is straight or the wrap failed).
+    """
+    status, length, q, t, _, _ = stub_absolute(vec(P), vec(S), vec(C), vec(z), R)
+    return status, length, to_array(q), to_array(t)
