@@ -5,6 +5,7 @@ Bad input ends with a one-line message naming the file and field (exit status 2)
 
 import argparse
 import sys
+from pathlib import Path
 
 from . import __version__
 from .errors import InputError
@@ -47,6 +48,28 @@ def _cmd_moment_arms(args) -> int:
     return 0
 
 
+def _cmd_run(args) -> int:
+    from .reports import run_table
+    from .simulate import Settings, simulate, write_outputs
+
+    adaptive = args.rtol is not None
+    settings = Settings(
+        controller=args.controller, gain=args.lambda_, integrator=args.integrator,
+        step=None if adaptive else args.step, rtol=args.rtol, atol=args.atol,
+        mode="zoh" if args.sample_period else "continuous", sample_period=args.sample_period,
+        hand_load=args.hand_load, duration=args.duration,
+    )
+    out = Path(args.out)
+    from .results.result import check_output_folder
+
+    check_output_folder(out, overwrite=args.overwrite)
+    result = simulate(args.model, args.motion, settings, progress=True)
+    paths = write_outputs(result, out, overwrite=args.overwrite, figures=not args.no_figures)
+    print(run_table(result))
+    print(f"wrote {len(paths)} files to {out}/")
+    return 0 if result.status in ("ok", "reserves_used") else 3
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="glenosim",
@@ -79,6 +102,33 @@ def build_parser() -> argparse.ArgumentParser:
     arms.add_argument("--steps", type=int, default=151, help="number of poses (default: %(default)s)")
     arms.add_argument("--out", default="glenosim-out", help="output folder (default: %(default)s)")
     arms.set_defaults(func=_cmd_moment_arms)
+
+    run = sub.add_parser("run", help="simulate a motion (default: the paper's motion on the default model)",
+                         description="Forward-dynamics simulation: feedforward static optimization (+ feedback "
+                                     "linearization) drive the arm along the desired motion; writes .sto/.csv "
+                                     "results, summary.json and PNG figures, and prints a summary table.")
+    _add_model_option(run)
+    run.add_argument("--motion", default=None, metavar="FILE",
+                     help="desired motion (.mot/.sto/.csv; coordinate or ISB angle columns); default: the paper's "
+                          "motion (150 deg elevation in the 70 deg plane with 35 deg external rotation, 7.2 s)")
+    run.add_argument("--controller", choices=("ff", "ff+fb", "ff+fb-single"), default="ff+fb",
+                     help="feedforward only, feedforward + feedback (two QPs, the paper), or one QP on the total "
+                          "force (as OpenSim CMC); default: %(default)s")
+    run.add_argument("--lambda", dest="lambda_", type=float, default=10.0,
+                     help="feedback gain lambda (1/s): the error decays as exp(-lambda t); default: %(default)s")
+    run.add_argument("--integrator", choices=("rkf45", "dopri54"), default="rkf45", help="default: %(default)s")
+    run.add_argument("--step", type=float, default=0.01, help="fixed step, s (default: %(default)s)")
+    run.add_argument("--rtol", type=float, default=None, help="adaptive steps with this relative tolerance")
+    run.add_argument("--atol", type=float, default=None, help="absolute tolerance (default: rtol)")
+    run.add_argument("--sample-period", type=float, default=None, metavar="TS",
+                     help="zero-order hold: evaluate the controller every TS s and hold it (default: at every "
+                          "Runge-Kutta stage)")
+    run.add_argument("--hand-load", type=float, default=0.0, metavar="KG", help="mass held in the hand, kg")
+    run.add_argument("--duration", type=float, default=None, help="simulated time, s (default: the motion's)")
+    run.add_argument("--out", default="glenosim-out", help="output folder (default: %(default)s)")
+    run.add_argument("--overwrite", action="store_true", help="replace glenosim results already in --out")
+    run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    run.set_defaults(func=_cmd_run)
     return parser
 
 

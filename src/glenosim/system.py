@@ -11,7 +11,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .dynamics.kernels import generalized_muscle_matrix, lump_point_load, mass_matrix_and_bias, solve_spd
+from .dynamics.kernels import generalized_muscle_matrix, lump_point_load, mass_matrix_and_bias
 from .geometry.arrays import MuscleArrays
 from .geometry.paths import muscle_geometry
 from .kinematics.girdle import KinematicsArrays, kinematics_arrays, shoulder_pose
@@ -59,7 +59,7 @@ def control_layout(n_muscles: int) -> dict[str, slice]:
 
 def build_system(model: Model, motion_knots, motion_coeffs, *, controller: str = "ff+fb", gain: float = 10.0,
                  hand_load: float = 0.0, weights=None, force_min=None, force_max=None,
-                 reserve_weight: float = 1e4) -> SystemArrays:
+                 reserve_weight: float = 1e16) -> SystemArrays:
     """Prepare the compiled system.  ``weights`` default to 1/PCSA^2 (sum of squared stresses), bounds to
     0 .. F_max; ``hand_load`` (kg) is a point mass at the model's arm load point."""
     arm = model.arm
@@ -121,8 +121,27 @@ def plant(t, x, u, sys):
     B, M, C, G, _, _, _, _, _, _, _, _ = state_terms(sys, q, qd)
     force = u[:n] + u[n:2 * n]
     tau = B @ force + u[2 * n:2 * n + 3] + u[2 * n + 3:2 * n + 6]
-    qdd = solve_spd(M, tau - C - G)
     xdot = np.empty(6)
     xdot[:3] = qd
-    xdot[3:] = qdd
+    xdot[3:] = solve3(M, tau - C - G)
     return xdot
+
+
+MIN_RELATIVE_DET = 1e-12  # det(M) / max|M|^3 below this: M is singular (gimbal lock) for the solve
+
+
+@njit(cache=True)
+def solve3(M, b):
+    """``M^-1 b`` for a 3 x 3 matrix by Cramer's rule; NaN (never an exception) when M is singular or not finite,
+    so that the integrator reports the state as non-finite with its time and coordinate."""
+    out = np.empty(3)
+    scale = np.abs(M).max()
+    det = np.linalg.det(M) if np.all(np.isfinite(M)) else np.nan
+    if not (scale > 0 and abs(det) > MIN_RELATIVE_DET * scale**3):
+        out[:] = np.nan
+        return out
+    for k in range(3):
+        Mk = M.copy()
+        Mk[:, k] = b
+        out[k] = np.linalg.det(Mk) / det
+    return out

@@ -1,0 +1,218 @@
+"""One call from a model and a desired motion to a simulated shoulder: :func:`simulate`.
+
+The run integrates ``x = (q, qd)`` of the arm (plant :func:`glenosim.system.plant`) under the muscle forces of
+:func:`glenosim.control.controllers.controller`, in chunks of simulated time so that a progress bar can follow
+and an interrupt (Ctrl-C) keeps everything computed so far.  Chunk ends lie on the output grid and on sample
+instants, so in fixed-step mode the chunking does not change the result.
+"""
+
+import time as wallclock
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from . import __version__
+from .control.controllers import controller as controller_kernel
+from .control.qp import DEFAULT_RESERVE_WEIGHT, QP_OK
+from .control.reference import Reference, paper_motion, read_motion
+from .dynamics.kernels import joint_reaction
+from .errors import InputError
+from .integrate.solve import Status, integrate_adaptive, integrate_fixed
+from .integrate.tableau import DOPRI54, RKF45
+from .kinematics.rotations import COORDINATE_NAMES
+from .model.load import load_model
+from .model.spec import Model
+from .results.result import Result
+from .system import CONTROLLER_CODES, build_system, control_layout, plant, solve3, state_terms
+
+INTEGRATORS = {"rkf45": RKF45, "dopri54": DOPRI54}
+MODES = ("continuous", "zoh")
+STATE_LIMIT = np.array([2 * np.pi] * 3 + [200.0] * 3)  # rad, rad/s: beyond this a run has run away
+CHUNK_S = 0.1  # s of simulated time per compiled call (progress bar and interrupt granularity)
+RESERVE_THRESHOLD_NM = 1e-3  # N m: reserve torques above this count as reserve use
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Every setting of a run (SI units).  ``step`` (s) selects fixed steps; ``rtol``/``atol`` adaptive ones."""
+
+    controller: str = "ff+fb"
+    gain: float = 10.0  # lambda, 1/s
+    integrator: str = "rkf45"
+    step: float | None = 0.01
+    rtol: float | None = None
+    atol: float | None = None
+    mode: str = "continuous"
+    sample_period: float | None = None
+    hand_load: float = 0.0  # kg
+    duration: float | None = None  # s; default: the motion's duration
+    output_step: float = 0.01  # s
+    reserve_weight: float = DEFAULT_RESERVE_WEIGHT  # cost per (N m)^2, in the units of the stress cost
+    extra: dict = field(default_factory=dict)
+
+    def check(self) -> None:
+        if self.controller not in CONTROLLER_CODES:
+            raise InputError("controller", f"one of {', '.join(CONTROLLER_CODES)}", repr(self.controller))
+        if self.integrator not in INTEGRATORS:
+            raise InputError("integrator", f"one of {', '.join(INTEGRATORS)}", repr(self.integrator))
+        if self.mode not in MODES:
+            raise InputError("mode", f"one of {', '.join(MODES)}", repr(self.mode))
+        if (self.step is None) == (self.rtol is None):
+            raise InputError("step / rtol", "either a fixed step or a relative tolerance", "both or neither")
+        if self.step is not None and not self.step > 0:
+            raise InputError("step", "a step > 0 s", repr(self.step))
+        if not self.gain > 0:
+            raise InputError("gain (lambda)", "lambda > 0 (1/s)", repr(self.gain))
+        if self.hand_load < 0:
+            raise InputError("hand_load", "a load >= 0 kg", repr(self.hand_load))
+        if self.mode == "zoh" and not (self.sample_period or 0) > 0:
+            raise InputError("sample_period", "a sample period > 0 s with zero-order hold", repr(self.sample_period))
+
+
+def _motion(motion, model: Model) -> Reference:
+    if motion is None:
+        return paper_motion()
+    if isinstance(motion, Reference):
+        return motion
+    return read_motion(motion, max_elevation=model.rhythm.max_elevation)
+
+
+def _chunk_edges(t_end: float, output_step: float, sample_period: float | None, step: float | None) -> np.ndarray:
+    unit = output_step
+    for period in (sample_period, step):
+        if period:
+            unit = np.lcm(int(round(unit * 1e9)), int(round(period * 1e9))) / 1e9
+    n = max(1, int(round(CHUNK_S / unit)))
+    edges = np.arange(0.0, t_end, n * unit)
+    return np.append(edges, t_end)
+
+
+def simulate(model="default", motion=None, settings: Settings | None = None, *, progress: bool = False) -> Result:
+    """Simulate ``motion`` (None: the paper's motion; a Reference; or a .mot/.sto/.csv path) on ``model``.
+
+    Returns a :class:`glenosim.results.result.Result`; physics that fails (divergence, reserves) is reported in
+    its status and message, with everything computed up to the failure.
+    """
+    settings = settings or Settings()
+    settings.check()
+    model = model if isinstance(model, Model) else load_model(model)
+    reference = _motion(motion, model)
+    duration = settings.duration if settings.duration is not None else reference.duration
+    reference.check_duration(duration)
+    sys = build_system(model, reference.knots, reference.coeffs, controller=settings.controller, gain=settings.gain,
+                       hand_load=settings.hand_load, reserve_weight=settings.reserve_weight)
+    tableau = INTEGRATORS[settings.integrator]
+    sample_period = settings.sample_period if settings.mode == "zoh" else None
+    output_step = max(settings.output_step, settings.step or 0.0)
+    edges = _chunk_edges(duration, output_step, sample_period, settings.step)
+    x = np.zeros(6)
+    x[:3] = reference(0.0)[0]
+    x[3:] = reference(0.0)[1]
+
+    times, states, controls = [], [], []
+    counters = dict(steps=0, rejected_steps=0, rhs_calls=0, controller_calls=0)
+    status, message = "ok", "finished"
+    start = wallclock.perf_counter()
+    bar = tqdm(total=len(edges) - 1, desc="simulating", unit="chunk", delay=1.0, disable=not progress,
+               leave=False)
+    try:
+        for k in range(len(edges) - 1):
+            t0, t1 = edges[k], edges[k + 1]
+            n_out = max(1, int(round((t1 - t0) / output_step)))
+            t_eval = np.linspace(t0, t1, n_out + 1)
+            common = dict(t_eval=t_eval, sample_period=sample_period, state_limit=STATE_LIMIT,
+                          state_names=[*COORDINATE_NAMES, *(f"{c}_rate" for c in COORDINATE_NAMES)],
+                          tableau=tableau)
+            if settings.step is not None:
+                run = integrate_fixed(plant, controller_kernel, sys, x, (t0, t1), settings.step, **common)
+            else:
+                run = integrate_adaptive(plant, controller_kernel, sys, x, (t0, t1), rtol=settings.rtol,
+                                         atol=settings.atol if settings.atol is not None else settings.rtol,
+                                         **common)
+            first = 0 if k == 0 else 1
+            times.append(run.t[first:])
+            states.append(run.x[first:])
+            controls.append(run.u[first:])
+            for name in counters:
+                counters[name] += getattr(run.counters, name)
+            bar.update(1)
+            if run.status != Status.SUCCESS:
+                status, message = "diverged", run.message
+                break
+            x = run.x_reached.copy()
+    except KeyboardInterrupt:
+        status, message = "interrupted", f"interrupted by the user after t = {times[-1][-1] if times else 0:g} s"
+    finally:
+        bar.close()
+    wall = wallclock.perf_counter() - start
+    t = np.concatenate(times) if times else np.zeros(0)
+    xs = np.concatenate(states) if states else np.zeros((0, 6))
+    us = np.concatenate(controls) if controls else np.zeros((0, 2 * model.n_muscles + 9))
+    counters["wall_time_s"] = wall
+    return _assemble(model, reference, sys, settings, t, xs, us, status, message, counters)
+
+
+def _assemble(model, reference, sys, settings, t, xs, us, status, message, counters) -> Result:
+    """Post-process the sampled run into a Result: desired motion, lengths, joint reaction, flags."""
+    n = model.n_muscles
+    layout = control_layout(n)
+    k = t.shape[0]
+    q_d, qd_d = np.zeros((k, 3)), np.zeros((k, 3))
+    length = np.zeros((k, n))
+    jf_thorax, jf_scapula, jf_angle = np.zeros((k, 3)), np.zeros((k, 3)), np.zeros(k)
+    glenoid_axis = model.glenoid.cone_base_centre - (model.landmark("scapula", "GH") - model.landmark("humerus", "GH"))
+    glenoid_axis = glenoid_axis / np.linalg.norm(glenoid_axis)
+    wrap_failures = 0
+    for i in range(k):
+        q_d[i], qd_d[i], _ = reference(t[i])
+        q, qd = xs[i, :3].copy(), xs[i, 3:].copy()
+        B, M, C, G, fails, length[i], point, direction, body_R, _, J, bias = state_terms(sys, q, qd)
+        wrap_failures += fails
+        force = us[i, layout["force_ff"]] + us[i, layout["force_fb"]]
+        tau = B @ force + us[i, layout["reserve_ff"]] + us[i, layout["reserve_fb"]]
+        qdd = solve3(M, tau - C - G)
+        jf_thorax[i] = joint_reaction(q, qd, qdd, sys.mass, sys.com, sys.gravity, J, bias, force,
+                                      np.ascontiguousarray(direction))
+        jf_scapula[i] = body_R[2].T @ jf_thorax[i]
+        norm = np.linalg.norm(jf_scapula[i])
+        jf_angle[i] = np.arctan2(np.linalg.norm(np.cross(jf_scapula[i], glenoid_axis)),
+                                 jf_scapula[i] @ glenoid_axis) if norm > 0 else 0.0
+    reserve = us[:, layout["reserve_ff"]] + us[:, layout["reserve_fb"]]
+    qp_bad = (us[:, layout["qp_status_ff"]] != QP_OK) | (us[:, layout["qp_status_fb"]] != QP_OK)
+    reserve_samples = int(np.sum(np.abs(reserve).max(axis=1) > RESERVE_THRESHOLD_NM)) if k else 0
+    counters.update(qp_calls=counters["controller_calls"] * (1 if settings.controller == "ff" else 2),
+                    qp_nonzero_status_samples=int(qp_bad.sum()), reserve_samples=reserve_samples,
+                    wrap_failures=wrap_failures)
+    if status == "ok" and reserve_samples:
+        status = "reserves_used"
+        message = (f"reserve torques above {RESERVE_THRESHOLD_NM:g} N m at {reserve_samples} of {k} output times "
+                   f"(peak {np.abs(reserve).max():.3g} N m): the muscles cannot produce the demanded torques")
+    if status == "ok" and wrap_failures:
+        status = "wrap_failed"
+        message = f"{wrap_failures} muscle wraps failed at output times; a straight line was used for them"
+    provenance = {
+        "glenosim_version": __version__, "model_name": model.name, "model_path": model.path,
+        "model_sha256": model.sha256, "motion": reference.source,
+        "created": wallclock.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+    settings_dict = {k: v for k, v in settings.__dict__.items() if k != "extra"} | settings.extra
+    return Result(
+        time=t, coordinate_names=COORDINATE_NAMES, muscle_names=model.muscle_names,
+        q=xs[:, :3], qd=xs[:, 3:], q_desired=q_d, qd_desired=qd_d,
+        force_ff=us[:, layout["force_ff"]], force_fb=us[:, layout["force_fb"]], reserve=reserve,
+        muscle_length=length, joint_force_thorax=jf_thorax, joint_force_scapula=jf_scapula,
+        joint_force_angle=jf_angle, body_weight_N=model.body_mass * float(np.linalg.norm(model.gravity)),
+        status=status, message=message, counters=counters, settings=settings_dict, provenance=provenance,
+    )
+
+
+def write_outputs(result: Result, out_dir: str | Path, *, overwrite: bool = False, figures: bool = True) -> list:
+    """Write the result files (and figures) of a run into ``out_dir``; returns the paths."""
+    paths = result.write(out_dir, overwrite=overwrite)
+    if figures:
+        from .plotting.run_figures import run_figures
+
+        paths += run_figures(result, out_dir)
+    return paths
