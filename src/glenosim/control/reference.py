@@ -459,7 +459,9 @@ def _build(time, angles, where, start_at_rest, end_at_rest, max_elevation, t_fin
         )
 
     if abs(time[0]) > START_TIME_TOLERANCE:
-        raise MotionFileError(where.cell(0, TIME_LABEL), "a motion starting at t = 0 s", f"first time stamp {time[0]!r} s")
+        raise MotionFileError(
+            where.cell(0, TIME_LABEL), "a motion starting at t = 0 s", f"first time stamp {float(time[0])!r} s"
+        )
     time[0] = 0.0
     steps = np.diff(time)
     bad = np.flatnonzero(steps <= 0.0)
@@ -468,8 +470,8 @@ def _build(time, angles, where, start_at_rest, end_at_rest, max_elevation, t_fin
         kind = "a repeated time stamp" if steps[bad[0]] == 0.0 else "time going back"
         raise MotionFileError(
             where.cell(row, TIME_LABEL),
-            f"a time stamp after {time[row - 1]!r} s ({where.row_word} {where.row_numbers[row - 1]})",
-            f"{time[row]!r} s, {kind}",
+            f"a time stamp after {float(time[row - 1])!r} s ({where.row_word} {where.row_numbers[row - 1]})",
+            f"{float(time[row])!r} s, {kind}",
         )
 
     if t_final is not None:
@@ -481,7 +483,7 @@ def _build(time, angles, where, start_at_rest, end_at_rest, max_elevation, t_fin
                 where.cell(n_samples - 1, TIME_LABEL),
                 f"a motion lasting at least {t_final:g} s (the requested duration), or one ending at rest "
                 "(end_at_rest=True)",
-                f"last time stamp {time[-1]!r} s",
+                f"last time stamp {float(time[-1])!r} s",
             )
 
     for name, values in angles.items():
