@@ -17,6 +17,7 @@ from glenosim.errors import MotionFileError
 TIMES = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]
 CSV_LABELS = ["time", "flexion_deg", "abduction_deg", "external_rotation_deg"]
 MOT_LABELS = ["time", "flexion", "abduction", "external_rotation"]
+LINE_BREAKS = "\n\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029"  # every character str.splitlines() splits at
 
 
 def good_rows(times=TIMES):
@@ -231,7 +232,7 @@ def test_array_input_rejects_unknown_names_and_shapes():
 @given(
     row=st.integers(0, len(TIMES) - 1),
     column=st.integers(0, 3),
-    cell=st.text(alphabet=st.characters(blacklist_categories=("Cs",), blacklist_characters="\n\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029"), max_size=12),
+    cell=st.text(alphabet=st.characters(blacklist_categories=("Cs",), blacklist_characters=LINE_BREAKS), max_size=12),
     suffix=st.sampled_from(["m.csv", "m.mot"]),
 )
 def test_any_corrupted_cell_gives_a_motion_or_a_motion_file_error(tmp_path_factory, row, column, cell, suffix):

@@ -232,7 +232,8 @@ def _mobl_end_pose(straighten_axes):
     for name, value in (("elv_angle", 70.0), ("shoulder_elv", 150.0), ("shoulder_rot", -35.0)):
         coordinates.get(name).setValue(state, math.radians(value), False)
     model.assemble(state)
-    angles = {n: coordinates.get(n).getValue(state) for n in ("elv_angle", "shoulder_elv", "shoulder1_r2", "shoulder_rot")}
+    names = ("elv_angle", "shoulder_elv", "shoulder1_r2", "shoulder_rot")
+    angles = {name: coordinates.get(name).getValue(state) for name in names}
     return humerothoracic() @ start.T, angles, model_axes
 
 

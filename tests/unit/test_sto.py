@@ -28,7 +28,8 @@ PEER_MOTION = Path("/work/shared/peers/opensim_mobl/out/desired_elv0.mot")
 def columns():
     rng = np.random.default_rng(3)
     time = np.concatenate([[0.0], np.cumsum(rng.uniform(1e-3, 0.1, 39))])
-    data = {"flexion": rng.normal(size=40), "abduction": rng.normal(size=40) * 1e-7, "DELT_MID": rng.uniform(0, 2e3, 40)}
+    data = {"flexion": rng.normal(size=40), "abduction": 1e-7 * rng.normal(size=40)}
+    data["DELT_MID"] = rng.uniform(0.0, 2e3, 40)
     return time, data
 
 

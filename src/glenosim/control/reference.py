@@ -125,7 +125,9 @@ class Reference:
         knots = np.array(self.knots, dtype=np.float64)
         coeffs = np.array(self.coeffs, dtype=np.float64)
         if knots.ndim != 1 or knots.shape[0] < 2:
-            raise ValueError(f"{self.source}: knots: expected a 1-D array of at least 2 times, found shape {knots.shape}")
+            raise ValueError(
+                f"{self.source}: knots: expected a 1-D array of at least 2 times, found shape {knots.shape}"
+            )
         if coeffs.ndim != 3 or coeffs.shape[:2] != (knots.shape[0] - 1, N_COORDINATES) or coeffs.shape[2] < 1:
             raise ValueError(
                 f"{self.source}: coeffs: expected shape ({knots.shape[0] - 1}, {N_COORDINATES}, n_coef), "
@@ -218,8 +220,11 @@ def paper_end_pose():
     rotation".  Read as ISB humerothoracic angles (:data:`PAPER_END_ISB`): plane of elevation 70 deg, elevation
     150 deg, and 35 deg of external rotation about the shaft measured from the plane-corrected neutral, i.e. an
     ISB axial rotation of -70 - 35 = -105 deg (positive = internal).  This is the end pose of the OpenSim
-    benchmark (``elv_angle`` 70, ``shoulder_elv`` 150, ``shoulder_rot`` -35 deg on MoBL-ARMS, whose chain undoes
-    the plane of elevation before the axial rotation).
+    benchmark: ``elv_angle`` 70, ``shoulder_elv`` 150, ``shoulder_rot`` -35 deg on MoBL-ARMS, whose chain turns
+    back by the plane of elevation (``shoulder1_r2 = -elv_angle``) before the axial rotation.  With MoBL's
+    shoulder axes straightened to the thorax axes OpenSim gives this rotation to rounding; its own axes are
+    tilted by up to 3.4 deg, which moves its end pose by several degrees (both checked against OpenSim 4.6 in
+    ``tests/unit/test_reference.py``).
     """
     end = PAPER_END_ISB
     rotation = rotation_from_isb(end["plane_of_elevation"], end["elevation"], end["axial_rotation"])
@@ -255,7 +260,8 @@ def from_samples(
     4th derivatives) through every sample.  At an end marked ``*_at_rest`` velocity and acceleration are
     clamped to zero (and after a rest end the final pose is held); a free end uses the not-a-knot condition
     (the first/last two interior sample times are not knots).  For a smooth motion sampled with step ``h``
-    the errors are O(h^6) in q, O(h^5) in qd and O(h^4) in qdd; quintic polynomials are reproduced exactly.
+    the errors are O(h^6) in q, O(h^5) in qd and O(h^4) in qdd.  Quintic polynomials are reproduced exactly
+    (at a rest end, those at rest there).
     It needs 6 samples with two free ends, 4 with one end at rest, 2 with both (then it is a minimum-jerk motion).
 
     Checked before anything is built (:class:`MotionFileError`, naming the row): finite values, the time

@@ -11,7 +11,15 @@ import types
 
 from glenosim.errors import MotionFileError
 from glenosim.results.atomic import atomic_write
-from glenosim.results.sto import TIME_LABEL, Table, read_text_lines, check_columns, check_labels, format_number, numeric_rows
+from glenosim.results.sto import (
+    TIME_LABEL,
+    Table,
+    check_columns,
+    check_labels,
+    format_number,
+    numeric_rows,
+    read_text_lines,
+)
 
 _UNIT_COMMENT = re.compile(r"\b(units|indegrees)\s*=\s*(\S+)", re.IGNORECASE)
 _UNIT_VALUES = {"units": {"deg": True, "rad": False}, "indegrees": {"yes": True, "no": False}}
@@ -35,7 +43,9 @@ def read_csv(path):
                 allowed = " or ".join(f"'{key}={v}'" for v in _UNIT_VALUES[key.lower()])
                 raise MotionFileError(f"{path}, line {index + 1}", allowed, f"'{key}={value}'")
             if in_degrees is not None and flag != in_degrees:
-                raise MotionFileError(f"{path}, line {index + 1}", "one angle unit for the file", "deg and rad both declared")
+                raise MotionFileError(
+                    f"{path}, line {index + 1}", "one angle unit for the file", "deg and rad both declared"
+                )
             in_degrees = flag
         if text:
             comments[f"line {index + 1}"] = text.lstrip("#").strip()

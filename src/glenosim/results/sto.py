@@ -157,15 +157,15 @@ def read_sto(path):
 
     label_index = next((i for i in range(end_index + 1, len(lines)) if lines[i].strip()), None)
     if label_index is None:
-        raise MotionFileError(f"{path}, line {end_index + 2}", "a line of column labels after 'endheader'", "end of file")
+        raise MotionFileError(
+            f"{path}, line {end_index + 2}", "a line of column labels after 'endheader'", "end of file"
+        )
     label_text = lines[label_index].strip()
     names = tuple(n.strip() for n in label_text.split("\t")) if "\t" in label_text else tuple(label_text.split())
     label_line = label_index + 1
     check_labels(path, label_line, names)
 
-    rows = ((i + 1, lines[i].split()) for i in range(label_index + 1, len(lines)) if lines[i].strip())
-    data, line_numbers = numeric_rows(path, names, rows)
-
+    data_indices = [i for i in range(label_index + 1, len(lines)) if lines[i].strip()]
     if "nColumns" in header:
         n_columns = _header_int(path, header_lines["nColumns"], "nColumns", header["nColumns"])
         if n_columns != len(names):
@@ -176,12 +176,13 @@ def read_sto(path):
             )
     if "nRows" in header:
         n_rows = _header_int(path, header_lines["nRows"], "nRows", header["nRows"])
-        if n_rows != data.shape[0]:
+        if n_rows != len(data_indices):
             raise MotionFileError(
                 f"{path}, line {header_lines['nRows']}",
                 f"nRows={n_rows} data rows",
-                f"{data.shape[0]} data rows (the file may be truncated)",
+                f"{len(data_indices)} data rows (the file may be truncated)",
             )
+    data, line_numbers = numeric_rows(path, names, ((i + 1, lines[i].split()) for i in data_indices))
     return Table(
         path=str(path),
         names=names,
