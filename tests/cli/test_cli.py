@@ -1,0 +1,77 @@
+"""The command line: help, model show, geometry on poses, moment arms, and clear errors (exit 2, no traceback)."""
+
+import csv
+
+import numpy as np
+import pytest
+
+from glenosim.cli import main
+from glenosim.geometry.paths import evaluate
+from glenosim.kinematics.girdle import kinematics_arrays, shoulder_pose
+from glenosim.kinematics.rotations import coordinates_from_rotation, rotation_from_isb
+from glenosim.model.load import load_model
+
+
+def test_help_lists_commands(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["--help"])
+    assert info.value.code == 0
+    out = capsys.readouterr().out
+    for command in ("model", "geometry", "moment-arms", "run"):
+        assert command in out
+
+
+def test_model_show(capsys):
+    assert main(["model", "show"]) == 0
+    out = capsys.readouterr().out
+    assert "SUPRA" in out and "PCSA cm^2" in out and "Sarshari" in out
+
+
+def _poses(path, elevations_deg):
+    model = load_model("default")
+    kin = kinematics_arrays(model)
+    R, o, J, b = np.empty((4, 3, 3)), np.empty((4, 3)), np.empty((3, 3)), np.empty(3)
+    rows, poses = [], []
+    for th in elevations_deg:
+        q = coordinates_from_rotation(rotation_from_isb(np.radians(30), np.radians(th), -np.radians(30)))
+        shoulder_pose(kin, q, np.zeros(3), R, o, J, b)
+        poses.append((R.copy(), o.copy()))
+        rows.append({f"{bone}_R{i + 1}{j + 1}": repr(float(R[k][i, j])) for k, bone in
+                     ((1, "clavicle"), (2, "scapula"), (3, "humerus")) for i in range(3) for j in range(3)})
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    return model, poses
+
+
+def test_geometry_on_poses_matches_the_api(tmp_path):
+    model, poses = _poses(tmp_path / "poses.csv", [40, 90, 130])
+    out = tmp_path / "arms.csv"
+    assert main(["geometry", str(tmp_path / "poses.csv"), "--out", str(out)]) == 0
+    with open(out, newline="") as f:
+        table = list(csv.DictReader(f))
+    assert len(table) == 3
+    for row, (R, o) in zip(table, poses):
+        g = evaluate(R, o, model.arrays)
+        for j, name in enumerate(model.muscle_names):
+            assert float(row[f"{name}_length"]) == pytest.approx(g.length[j], abs=1e-9)
+            assert float(row[f"{name}_r_y"]) == pytest.approx(g.arm[j, 1], abs=1e-9)
+
+
+def test_geometry_rejects_a_non_rotation(tmp_path, capsys):
+    _poses(tmp_path / "poses.csv", [60])
+    text = (tmp_path / "poses.csv").read_text().splitlines()
+    header, values = text[0].split(","), text[1].split(",")
+    values[header.index("scapula_R11")] = "2.0"
+    (tmp_path / "bad.csv").write_text(text[0] + "\n" + ",".join(values) + "\n")
+    assert main(["geometry", str(tmp_path / "bad.csv"), "--out", str(tmp_path / "a.csv")]) == 2
+    err = capsys.readouterr().err
+    assert "bad.csv: line 2, scapula_R11..R33" in err and "rotation matrix" in err
+
+
+def test_moment_arms_writes_csv_and_png(tmp_path):
+    assert main(["moment-arms", "--out", str(tmp_path), "--steps", "11"]) == 0
+    assert (tmp_path / "moment_arms.png").stat().st_size > 10_000
+    with open(tmp_path / "moment_arms.csv", newline="") as f:
+        assert len(list(csv.DictReader(f))) == 11
