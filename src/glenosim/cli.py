@@ -59,10 +59,13 @@ def _cmd_run(args) -> int:
         mode="zoh" if args.sample_period else "continuous", sample_period=args.sample_period,
         hand_load=args.hand_load, duration=args.duration,
     )
-    out = Path(args.out)
-    from .results.result import check_output_folder
+    from .results.result import RESULT_FILES
 
-    check_output_folder(out, overwrite=args.overwrite)
+    out = Path(args.out)
+    present = [name for name in RESULT_FILES if (out / name).exists()]
+    if present and not args.overwrite:  # checked before the run, so no simulation is wasted
+        raise InputError(f"--out {out}", "a folder without glenosim results, or --overwrite",
+                         f"result files of an earlier run: {', '.join(present)}")
     result = simulate(args.model, args.motion, settings, progress=True)
     paths = write_outputs(result, out, overwrite=args.overwrite, figures=not args.no_figures)
     print(run_table(result))
