@@ -1,0 +1,487 @@
+"""The record of one simulation run: labelled time series, status, counters, settings and provenance.
+
+A :class:`Result` holds what a run produced, sampled at the output times, in SI units: generalized coordinates
+``q = (flexion, abduction, external_rotation)`` (rad; the X-Y'-Z'' humerus sequence of
+:mod:`glenosim.kinematics.rotations`), muscle forces (N), generalized reserve torques (N m), muscle lengths (m)
+and the glenohumeral joint force, the force of the humerus on the glenoid, in the thorax frame (origin IJ,
+x lateral, y anterior, z superior) and in the scapula frame (origin AA, x lateral along the spine, y normal to
+the scapular plane, z superior; see ``data/epfl_shoulder/DATA.md``).
+
+A run that failed (status ``"diverged"``, ``"interrupted"``, ...) keeps the samples it reached; its last rows
+may hold non-finite values.  Summaries, files and figures use the *finite part*: the leading samples at which
+every series is finite (:attr:`Result.n_finite`).  A completed run (status ``"ok"`` or ``"reserves_used"``) must
+be finite throughout.
+
+:meth:`Result.write` exports a folder: ``kinematics.sto``, ``muscle_forces.sto``, ``joint_reaction.sto`` (OpenSim
+storage, version 1), ``results.csv`` (every series, units in the column labels) and ``summary.json``
+(:meth:`Result.summary`), each written atomically, ``summary.json`` last, so a folder with a ``summary.json``
+holds a complete set.
+"""
+
+import datetime
+import enum
+import json
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from glenosim.errors import InputError
+from glenosim.results.atomic import atomic_write_text
+from glenosim.results.csvio import write_csv
+from glenosim.results.sto import write_sto
+
+SUMMARY_SCHEMA_VERSION = 1
+
+KINEMATICS_FILE = "kinematics.sto"
+MUSCLE_FORCES_FILE = "muscle_forces.sto"
+JOINT_REACTION_FILE = "joint_reaction.sto"
+TABLE_FILE = "results.csv"
+SUMMARY_FILE = "summary.json"
+DATA_FILES = (KINEMATICS_FILE, MUSCLE_FORCES_FILE, JOINT_REACTION_FILE, TABLE_FILE, SUMMARY_FILE)
+# Written by glenosim.plotting.run_figures; named here so that write() treats them as glenosim's own files.
+FIGURE_FILES = ("tracking.png", "tracking_error.png", "muscle_forces.png", "joint_reaction.png")
+RESULT_FILES = DATA_FILES + FIGURE_FILES
+
+COMPLETED_STATUSES = ("ok", "reserves_used")
+TRACKING_ERROR_THRESHOLD_DEG = 1.0
+# Settings that name a scenario in titles, in this order, with the unit printed after the value.
+SCENARIO_SETTINGS = {"controller": "", "gain": " 1/s", "integrator": "", "step": " s", "rtol": "", "atol": "",
+                     "mode": "", "sample_period": " s", "hand_load": " kg"}
+FRAME_AXES = ("x", "y", "z")
+
+# Relative tolerance on |F_thorax| = |F_scapula| (a rotation keeps the length; float64 round-off is ~1e-16).
+_FRAME_NORM_RTOL = 1e-9
+_LABEL = re.compile(r'^[^\s,"]+$')
+_SERIES_COORD = ("q", "qd", "q_desired", "qd_desired", "reserve")
+_SERIES_MUSCLE = ("force_ff", "force_fb", "muscle_length")
+_SERIES_VECTOR = ("joint_force_thorax", "joint_force_scapula")
+
+
+@dataclass(frozen=True, eq=False)
+class Result:
+    """One simulation run.  Arrays are (k,) or (k, columns), sampled at ``time``; stored as read-only float64 copies.
+
+    ``time`` (s), strictly increasing.  ``q``, ``qd``, ``q_desired``, ``qd_desired`` (k, 3) in rad and rad/s,
+    columns in ``coordinate_names`` order.  ``force_ff``, ``force_fb`` (k, n) N, the feedforward and feedback
+    parts of each muscle force, columns in ``muscle_names`` order.  ``reserve`` (k, 3) N m, generalized reserve
+    torques (feedforward + feedback).  ``muscle_length`` (k, n) m.  ``joint_force_thorax``,
+    ``joint_force_scapula`` (k, 3) N, force of the humerus on the glenoid in the thorax and scapula frames.
+    ``joint_force_angle`` (k,) rad, angle between that force and the glenoid centre line.  ``body_weight_N``
+    (N) scales the joint force to percent body weight.  ``status`` is a word (``"ok"``, ``"reserves_used"``,
+    ``"diverged"``, ``"interrupted"``, ``"wrap_failed"``, ...), ``message`` a sentence for people.  ``counters``
+    maps names (steps, rejected_steps, rhs_calls, controller_calls, qp_calls, qp_failures, reserve_samples,
+    wrap_failures, wall_time_s) to numbers; ``settings`` and ``provenance`` are stored as JSON-ready copies
+    (numbers, strings, booleans, None, lists, string-keyed mappings; NaN becomes None).
+    """
+
+    time: np.ndarray
+    coordinate_names: tuple[str, ...]
+    muscle_names: tuple[str, ...]
+    q: np.ndarray
+    qd: np.ndarray
+    q_desired: np.ndarray
+    qd_desired: np.ndarray
+    force_ff: np.ndarray
+    force_fb: np.ndarray
+    reserve: np.ndarray
+    muscle_length: np.ndarray
+    joint_force_thorax: np.ndarray
+    joint_force_scapula: np.ndarray
+    joint_force_angle: np.ndarray
+    body_weight_N: float
+    status: str
+    message: str
+    counters: dict
+    settings: dict
+    provenance: dict
+
+    def __post_init__(self):
+        put = object.__setattr__
+        time = _frozen_array("time", self.time, ndim=1)
+        k = time.shape[0]
+        if not np.all(np.isfinite(time)):
+            raise ValueError("time: expected finite sample times (s), found non-finite values")
+        if k > 1 and not np.all(np.diff(time) > 0):
+            row = int(np.argmin(np.diff(time) > 0))
+            raise ValueError(
+                f"time: expected strictly increasing sample times, found {time[row]:.17g} then {time[row + 1]:.17g} s"
+            )
+        put(self, "time", time)
+        coordinates = _names("coordinate_names", self.coordinate_names)
+        if len(coordinates) != 3:
+            raise ValueError(f"coordinate_names: expected 3 names, found {len(coordinates)}")
+        muscles = _names("muscle_names", self.muscle_names)
+        put(self, "coordinate_names", coordinates)
+        put(self, "muscle_names", muscles)
+        shapes = {name: (k, 3) for name in _SERIES_COORD + _SERIES_VECTOR}
+        shapes.update({name: (k, len(muscles)) for name in _SERIES_MUSCLE})
+        shapes["joint_force_angle"] = (k,)
+        for name, shape in shapes.items():
+            array = _frozen_array(name, getattr(self, name), ndim=len(shape))
+            if array.shape != shape:
+                raise ValueError(f"{name}: expected shape {shape} (samples, columns), found {array.shape}")
+            put(self, name, array)
+        weight = float(self.body_weight_N)
+        if not (math.isfinite(weight) and weight > 0):
+            raise ValueError(f"body_weight_N: expected a positive finite weight (N), found {self.body_weight_N!r}")
+        put(self, "body_weight_N", weight)
+        if not isinstance(self.status, str) or not re.fullmatch(r"[a-z][a-z0-9_]*", self.status):
+            raise ValueError(f"status: expected a lower-case word such as 'ok' or 'diverged', found {self.status!r}")
+        if not isinstance(self.message, str):
+            raise ValueError(f"message: expected a string, found {type(self.message).__name__}")
+        put(self, "counters", _counters(self.counters))
+        put(self, "settings", _plain("settings", self.settings, mapping=True))
+        put(self, "provenance", _plain("provenance", self.provenance, mapping=True))
+        n_finite = _finite_prefix(time, [getattr(self, name) for name in shapes])
+        put(self, "_n_finite", n_finite)
+        thorax = np.linalg.norm(self.joint_force_thorax[:n_finite], axis=1)
+        scapula = np.linalg.norm(self.joint_force_scapula[:n_finite], axis=1)
+        mismatch = np.flatnonzero(np.abs(thorax - scapula) > _FRAME_NORM_RTOL * np.maximum(thorax, 1.0))
+        if mismatch.size:
+            row = mismatch[0]
+            raise ValueError(
+                f"joint_force_scapula: expected the thorax-frame joint force rotated (same magnitude), found "
+                f"{scapula[row]:.17g} N against {thorax[row]:.17g} N at t = {time[row]:.17g} s"
+            )
+        if self.status in COMPLETED_STATUSES and n_finite < k:
+            raise ValueError(
+                f"status {self.status!r} claims a completed run, but the series are not finite from "
+                f"t = {time[n_finite]:.17g} s: {', '.join(self._nonfinite_fields(n_finite))}"
+            )
+        for columns in (self._kinematics_columns, self._muscle_columns, self._joint_columns, self._table_columns):
+            columns(0)
+
+    # ----- derived series -------------------------------------------------------------------------------------
+
+    @property
+    def n_samples(self) -> int:
+        """Number of output samples k."""
+        return self.time.shape[0]
+
+    @property
+    def n_finite(self) -> int:
+        """Number of leading samples at which every series is finite (k for a completed run)."""
+        return self._n_finite
+
+    @property
+    def ok(self) -> bool:
+        """True when the status is ``"ok"``."""
+        return self.status == "ok"
+
+    @property
+    def tracking_error(self) -> np.ndarray:
+        """(k, 3) rad: ``q - q_desired``."""
+        return self.q - self.q_desired
+
+    @property
+    def force_total(self) -> np.ndarray:
+        """(k, n) N: muscle force, feedforward + feedback."""
+        return self.force_ff + self.force_fb
+
+    @property
+    def joint_force_magnitude(self) -> np.ndarray:
+        """(k,) N: magnitude of the glenohumeral joint force."""
+        return np.linalg.norm(self.joint_force_thorax, axis=1)
+
+    @property
+    def joint_force_bw(self) -> np.ndarray:
+        """(k,) percent: joint force magnitude as a percentage of body weight."""
+        return self.joint_force_magnitude / self.body_weight_N * 100.0
+
+    @property
+    def scenario(self) -> str:
+        """A one-line name of the run for titles and tables.
+
+        ``settings["scenario"]`` if given; else the settings named in :data:`SCENARIO_SETTINGS` that are set (with
+        their units); else every scalar setting; else ``"glenosim run"``.
+        """
+        given = self.settings.get("scenario")
+        if isinstance(given, str) and given:
+            return given
+        scalars = {key: value for key, value in self.settings.items()
+                   if isinstance(value, str | int | float | bool) and value != ""}
+        named = {key: scalars[key] for key in SCENARIO_SETTINGS if key in scalars}
+        parts = [f"{key} {_text(value)}{SCENARIO_SETTINGS.get(key, '')}" for key, value in (named or scalars).items()]
+        return ", ".join(parts) if parts else "glenosim run"
+
+    # ----- summary --------------------------------------------------------------------------------------------
+
+    def summary(self) -> dict:
+        """Key numbers of the run as a JSON-ready dict (None where a number does not exist, never NaN).
+
+        Statistics use the finite part (:attr:`n_finite`).  Tracking-error and reserve RMS values are
+        time-weighted, ``sqrt(integral e^2 dt / duration)`` by the trapezoidal rule (the sample value itself when
+        there is a single sample).  ``time_error_exceeds_1deg_s`` is the first output time at which any
+        coordinate's ``|q - q_desired|`` exceeds 1 deg.  Peaks are maxima over the samples: ``|error|``,
+        ``|reserve|``, muscle force (feedforward + feedback), joint force magnitude and angle.
+        """
+        k = self.n_finite
+        time = self.time[:k]
+        error = np.abs(self.tracking_error[:k])
+        reserve = np.abs(self.reserve[:k])
+        magnitude = self.joint_force_magnitude[:k]
+        exceeds = np.flatnonzero(np.any(error > math.radians(TRACKING_ERROR_THRESHOLD_DEG), axis=1))
+        peak_row = int(np.argmax(magnitude)) if k else None
+        counters = dict(self.counters)
+        return {
+            "schema_version": SUMMARY_SCHEMA_VERSION,
+            "status": self.status,
+            "message": self.message,
+            "scenario": self.scenario,
+            "coordinate_names": list(self.coordinate_names),
+            "muscle_names": list(self.muscle_names),
+            "n_samples": self.n_samples,
+            "n_samples_finite": k,
+            "time_start_s": _number(time[0]) if k else None,
+            "time_end_s": _number(time[-1]) if k else None,
+            "tracking_error_max_deg": self._by_coordinate(np.degrees(_column_max(error))),
+            "tracking_error_rms_deg": self._by_coordinate(np.degrees(_column_rms(time, error))),
+            "time_error_exceeds_1deg_s": _number(time[exceeds[0]]) if exceeds.size else None,
+            "reserve_peak_Nm": self._by_coordinate(_column_max(reserve)),
+            "reserve_rms_Nm": self._by_coordinate(_column_rms(time, reserve)),
+            "muscle_force_peak_N": dict(zip(self.muscle_names, map(_number, _column_max(self.force_total[:k])))),
+            "joint_force_peak_N": _number(magnitude[peak_row]) if k else None,
+            "joint_force_peak_bw": _number(self.joint_force_bw[peak_row]) if k else None,
+            "joint_force_peak_time_s": _number(time[peak_row]) if k else None,
+            "joint_force_angle_max_deg": _number(np.degrees(np.max(self.joint_force_angle[:k]))) if k else None,
+            "body_weight_N": self.body_weight_N,
+            "wall_time_s": counters.get("wall_time_s"),
+            "counters": counters,
+            "settings": self.settings,
+            "provenance": self.provenance,
+        }
+
+    def _by_coordinate(self, values):
+        return dict(zip(self.coordinate_names, map(_number, values)))
+
+    # ----- files ----------------------------------------------------------------------------------------------
+
+    def write(self, out_dir, *, overwrite: bool = False) -> list[Path]:
+        """Write the result files into ``out_dir`` (created if missing) and return their paths.
+
+        If the folder already holds glenosim result files (:data:`RESULT_FILES`) and ``overwrite`` is False,
+        raises :class:`glenosim.errors.InputError` naming the folder and the files.  With ``overwrite`` only those
+        files are removed first (``summary.json`` before the others); nothing else in the folder is touched.
+        """
+        folder = Path(out_dir)
+        if folder.exists() and not folder.is_dir():
+            raise InputError(str(folder), "a folder for the result files", "a file")
+        folder.mkdir(parents=True, exist_ok=True)
+        present = [name for name in RESULT_FILES if (folder / name).exists() or (folder / name).is_symlink()]
+        if present and not overwrite:
+            raise InputError(
+                f"results folder {folder}",
+                "a folder without glenosim results (or overwrite=True to replace them)",
+                f"result files of an earlier run: {', '.join(present)}",
+            )
+        for name in sorted(present, key=lambda name: name != SUMMARY_FILE):
+            (folder / name).unlink()
+        for name in RESULT_FILES:
+            for leftover in folder.glob(f".{name}.*.partial"):
+                leftover.unlink()
+
+        k = self.n_finite
+        time = self.time[:k]
+        paths = [folder / name for name in DATA_FILES]
+        write_sto(paths[0], time, self._kinematics_columns(k), in_degrees=True, title="glenosim kinematics")
+        write_sto(paths[1], time, self._muscle_columns(k), in_degrees=False, title="glenosim muscle forces")
+        write_sto(paths[2], time, self._joint_columns(k), in_degrees=True, title="glenosim joint reaction")
+        write_csv(paths[3], time, self._table_columns(k), comment=self._table_comment())
+        text = json.dumps(self.summary(), indent=2, allow_nan=False) + "\n"
+        atomic_write_text(paths[4], text)
+        return paths
+
+    def _kinematics_columns(self, k):
+        """Coordinates and desired coordinates (deg), labels ``<coordinate>`` and ``<coordinate>_desired``."""
+        columns = [(name, np.degrees(self.q[:k, i])) for i, name in enumerate(self.coordinate_names)]
+        columns += [(f"{name}_desired", np.degrees(self.q_desired[:k, i]))
+                    for i, name in enumerate(self.coordinate_names)]
+        return _columns(columns)
+
+    def _muscle_columns(self, k):
+        """Muscle forces (N): ``<muscle>`` total, then ``<muscle>_ff`` and ``<muscle>_fb``."""
+        total = self.force_total
+        columns = [(name, total[:k, j]) for j, name in enumerate(self.muscle_names)]
+        columns += [(f"{name}_ff", self.force_ff[:k, j]) for j, name in enumerate(self.muscle_names)]
+        columns += [(f"{name}_fb", self.force_fb[:k, j]) for j, name in enumerate(self.muscle_names)]
+        return _columns(columns)
+
+    def _joint_columns(self, k):
+        """Joint force of the humerus on the glenoid: components (N) in the thorax and scapula frames, magnitude
+        (N), percent body weight and angle to the glenoid centre line (deg)."""
+        columns = [(f"thorax_f{axis}", self.joint_force_thorax[:k, i]) for i, axis in enumerate(FRAME_AXES)]
+        columns += [(f"scapula_f{axis}", self.joint_force_scapula[:k, i]) for i, axis in enumerate(FRAME_AXES)]
+        columns += [("magnitude", self.joint_force_magnitude[:k]), ("percent_bw", self.joint_force_bw[:k]),
+                    ("angle_to_glenoid_centre_line", np.degrees(self.joint_force_angle[:k]))]
+        return _columns(columns)
+
+    def _table_columns(self, k):
+        """Every series in SI units, the unit at the end of each label."""
+        coords = self.coordinate_names
+        columns = []
+        for label, series in (("{}_rad", self.q), ("{}_desired_rad", self.q_desired),
+                              ("{}_error_rad", self.tracking_error), ("{}_speed_rad_s", self.qd),
+                              ("{}_speed_desired_rad_s", self.qd_desired), ("{}_reserve_Nm", self.reserve)):
+            columns += [(label.format(name), series[:k, i]) for i, name in enumerate(coords)]
+        for label, series in (("{}_force_N", self.force_total), ("{}_force_ff_N", self.force_ff),
+                              ("{}_force_fb_N", self.force_fb), ("{}_length_m", self.muscle_length)):
+            columns += [(label.format(name), series[:k, j]) for j, name in enumerate(self.muscle_names)]
+        for frame, series in (("thorax", self.joint_force_thorax), ("scapula", self.joint_force_scapula)):
+            columns += [(f"joint_force_{frame}_{axis}_N", series[:k, i]) for i, axis in enumerate(FRAME_AXES)]
+        columns += [("joint_force_N", self.joint_force_magnitude[:k]),
+                    ("joint_force_percent_bw", self.joint_force_bw[:k]),
+                    ("joint_force_angle_rad", self.joint_force_angle[:k])]
+        return _columns(columns)
+
+    def _table_comment(self):
+        status = f"glenosim results, status {self.status}" + (f": {self.message}" if self.message else "")
+        lines = [status, "units=rad for angles, time in s, other units at the end of each column label",
+                 "joint force: force of the humerus on the glenoid; thorax frame x lateral, y anterior, z superior; "
+                 "scapula frame x along the spine, y normal to the scapular plane, z superior"]
+        if self.n_finite < self.n_samples:
+            lines.append(f"{self.n_finite} of {self.n_samples} samples written: the later ones are not finite")
+        return "\n".join(line.replace("\n", " ") for line in lines)
+
+    def _nonfinite_fields(self, row):
+        """``field (column, ...)`` for each series with a non-finite value at sample ``row``."""
+        columns = dict.fromkeys(_SERIES_COORD, self.coordinate_names)
+        columns.update(dict.fromkeys(_SERIES_MUSCLE, self.muscle_names))
+        columns.update(dict.fromkeys(_SERIES_VECTOR, FRAME_AXES))
+        found = []
+        for name, labels in columns.items():
+            bad = [label for label, value in zip(labels, getattr(self, name)[row]) if not math.isfinite(value)]
+            if bad:
+                found.append(f"{name} ({', '.join(bad)})")
+        if not math.isfinite(self.joint_force_angle[row]):
+            found.append("joint_force_angle")
+        return found
+
+
+# ----- helpers ------------------------------------------------------------------------------------------------
+
+
+def _frozen_array(name, value, *, ndim):
+    try:
+        array = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected a numeric array, found {type(value).__name__}") from None
+    if array.ndim != ndim:
+        raise ValueError(f"{name}: expected a {ndim}-D array, found shape {array.shape}")
+    array.setflags(write=False)
+    return array
+
+
+def _names(field, value):
+    if isinstance(value, str):
+        raise ValueError(f"{field}: expected a sequence of names, found the string {value!r}")
+    names = tuple(value)
+    for name in names:
+        if not isinstance(name, str) or not _LABEL.match(name):
+            raise ValueError(f"{field}: expected names without spaces, commas or quotes, found {name!r}")
+    repeated = sorted({name for name in names if names.count(name) > 1})
+    if repeated:
+        raise ValueError(f"{field}: expected each name once, found {', '.join(repeated)} repeated")
+    return names
+
+
+def _columns(pairs):
+    """Mapping of file column labels to series; a label made twice (or ``time``) from the names is a ValueError."""
+    labels = [label for label, _ in pairs]
+    repeated = sorted({label for label in labels if labels.count(label) > 1 or label == "time"})
+    if repeated:
+        raise ValueError(
+            "coordinate_names, muscle_names: expected names that give distinct file columns, found "
+            f"{', '.join(repeated)} more than once or clashing with 'time'"
+        )
+    return dict(pairs)
+
+
+def _finite_prefix(time, arrays):
+    finite = np.ones(time.shape[0], dtype=bool)
+    for array in arrays:
+        row_finite = np.isfinite(array)
+        finite &= row_finite if array.ndim == 1 else row_finite.all(axis=1)
+    bad = np.flatnonzero(~finite)
+    return int(bad[0]) if bad.size else time.shape[0]
+
+
+def _column_max(values):
+    return np.max(values, axis=0) if values.shape[0] else np.full(values.shape[1], np.nan)
+
+
+def _column_rms(time, values):
+    """Time-weighted RMS of each column by the trapezoidal rule (NaN for no samples)."""
+    if values.shape[0] == 0:
+        return np.full(values.shape[1], np.nan)
+    if values.shape[0] == 1:
+        return np.abs(values[0])
+    squares = values**2
+    integral = np.sum(0.5 * (squares[1:] + squares[:-1]) * np.diff(time)[:, None], axis=0)
+    return np.sqrt(integral / (time[-1] - time[0]))
+
+
+def _text(value):
+    """A setting as short text: floats in %g form."""
+    return format(value, "g") if isinstance(value, float) else str(value)
+
+
+def _number(value):
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def _counters(counters):
+    if not isinstance(counters, Mapping):
+        raise ValueError(f"counters: expected a mapping of names to numbers, found {type(counters).__name__}")
+    out = {}
+    for key, value in counters.items():
+        if not isinstance(key, str):
+            raise ValueError(f"counters: expected names as keys, found {key!r}")
+        if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+            raise ValueError(f"counters['{key}']: expected a number, found {value!r}")
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"counters['{key}']: expected a finite number >= 0, found {value!r}")
+        out[key] = int(value) if isinstance(value, int | np.integer) else float(value)
+    return out
+
+
+def _plain(where, value, *, mapping=False):
+    """A JSON-ready copy of ``value``: numbers, strings, booleans, None, lists and string-keyed dicts.
+
+    numpy scalars and arrays become Python numbers and lists, paths strings, enums their value, dates ISO 8601
+    text; non-finite floats become None.  Anything else is a TypeError naming ``where``.
+    """
+    if mapping and not isinstance(value, Mapping):
+        raise TypeError(f"{where}: expected a mapping, found {type(value).__name__}")
+    if isinstance(value, Mapping):
+        out = {}
+        for key, item in value.items():
+            if not isinstance(key, str):
+                raise TypeError(f"{where}: expected string keys, found {key!r}")
+            out[key] = _plain(f"{where}['{key}']", item)
+        return out
+    if value is None or isinstance(value, bool | str):
+        return value
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, int | np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        return _number(value)
+    if isinstance(value, enum.Enum):
+        return _plain(where, value.value)
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, datetime.date | datetime.datetime):
+        return value.isoformat()
+    if isinstance(value, np.ndarray):
+        return _plain(where, value.tolist())
+    if isinstance(value, list | tuple):
+        return [_plain(f"{where}[{i}]", item) for i, item in enumerate(value)]
+    raise TypeError(
+        f"{where}: expected a JSON-ready value (number, string, list, mapping), found {type(value).__name__}"
+    )
