@@ -41,3 +41,57 @@ def model_table(model: Model) -> str:
     lines.append(_table(["muscle", "origin", "insertion", "via", "obstacle (signed radius)", "PCSA cm^2", "F_max N"],
                         rows))
     return "\n".join(lines)
+
+
+def _number_text(value, spec: str) -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def run_table(result) -> str:
+    """Printed summary of a run (a :class:`glenosim.results.result.Result`), from its ``summary()``.
+
+    The status comes first, in capitals, when it is not ``ok``; then tracking error per coordinate (RMS and max,
+    deg) with reserve torques (peak and RMS, N m), peak muscle forces (N), the peak joint force (N and % body
+    weight) with its largest angle to the glenoid centre line (deg), the counters and the wall time.
+    """
+    s = result.summary()
+    lines = []
+    if s["status"] != "ok":
+        lines += [f"*** STATUS {s['status'].upper()} ***" + (f"  {s['message']}" if s["message"] else "")]
+        if s["n_samples_finite"] < s["n_samples"]:
+            end = _number_text(s["time_end_s"], ".4g")
+            lines += [f"    finite results up to t = {end} s ({s['n_samples_finite']} of {s['n_samples']} samples)"]
+        lines += [""]
+    model = s["provenance"].get("model_name")
+    span = f"t = {_number_text(s['time_start_s'], '.4g')} .. {_number_text(s['time_end_s'], '.4g')} s"
+    lines += [f"run: {s['scenario']}" + (f"; model {model}" if model else ""),
+              f"status {s['status']}; {span}, {s['n_samples']} samples", ""]
+    coordinate_rows = [[name.replace("_", " "), _number_text(s["tracking_error_rms_deg"][name], ".3g"),
+                        _number_text(s["tracking_error_max_deg"][name], ".3g"),
+                        _number_text(s["reserve_peak_Nm"][name], ".3g"), _number_text(s["reserve_rms_Nm"][name], ".3g")]
+                       for name in s["coordinate_names"]]
+    lines += [_table(["coordinate", "RMS error deg", "max error deg", "reserve peak N m", "reserve RMS N m"],
+                     coordinate_rows)]
+    first = s["time_error_exceeds_1deg_s"]
+    lines += ["tracking error within 1 deg throughout" if first is None
+              else f"tracking error first exceeds 1 deg at t = {first:.4g} s", ""]
+    if s["muscle_names"]:
+        muscle_rows = [[name, _number_text(s["muscle_force_peak_N"][name], ".1f")] for name in s["muscle_names"]]
+        lines += [_table(["muscle", "peak force N"], muscle_rows), ""]
+    lines += [f"joint force (humerus on glenoid): peak {_number_text(s['joint_force_peak_N'], '.1f')} N = "
+              f"{_number_text(s['joint_force_peak_bw'], '.1f')} % body weight at t = "
+              f"{_number_text(s['joint_force_peak_time_s'], '.4g')} s; largest angle to the glenoid centre line "
+              f"{_number_text(s['joint_force_angle_max_deg'], '.1f')} deg"]
+    peaks = {name: value for name, value in s["reserve_peak_Nm"].items() if value}
+    samples = s["counters"].get("reserve_samples")
+    if peaks or samples:
+        worst = max(peaks, key=peaks.get) if peaks else None
+        lines += ["reserves USED: " + (f"at {samples} controller samples, " if samples else "")
+                  + (f"peak {peaks[worst]:.3g} N m on {worst.replace('_', ' ')}" if worst else "peak 0 N m")]
+    else:
+        lines += ["reserves: none used"]
+    counters = [f"{name} {value}" for name, value in s["counters"].items() if name != "wall_time_s"]
+    if counters:
+        lines += ["counters: " + ", ".join(counters)]
+    lines += [f"wall time {_number_text(s['wall_time_s'], '.3g')} s"]
+    return "\n".join(lines)
