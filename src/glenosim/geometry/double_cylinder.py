@@ -5,8 +5,10 @@ straight bridge -> H -> (helix on V) -> T2 -> S, with G = T1 and H = Q2.  G and 
 fixed-point iteration: wrap P -> H over U, take its exit point as G (P if U is inactive); wrap G -> S over V, take
 its entry point as the new H (S if V is inactive); repeat until H moves less than ``FIXED_POINT_TOLERANCE``.  At
 the fixed point the bridge is tangent to both helices, so the path is a geodesic.  The iteration starts from
-H = S (the source starts from an arbitrary point on V) and is capped at ``FIXED_POINT_MAX_PASSES`` passes, after
-which it fails with ``NOT_CONVERGED`` rather than silently.  Which cylinders are active is read from the last pass.
+H = S (the source starts from an arbitrary point on V) and fails with ``NOT_CONVERGED``, rather than silently, after
+``FIXED_POINT_MAX_PASSES`` passes or as soon as H returns to where it was two passes before: near a cylinder's
+180 deg limit the active flags can alternate with no consistent path.  Which cylinders are active is read from
+the last pass.
 """
 
 import math
@@ -55,6 +57,7 @@ def double_cylinder_absolute(P, S, C1, z1, R1, C2, z2, R2):
     q1 = G = P
     t2 = S
     tq1 = tt1 = tq2 = tt2 = line
+    H_before = P  # H two passes back, to detect a 2-cycle
     for _ in range(FIXED_POINT_MAX_PASSES):
         s1, L1, q1, G, tq1, tt1 = cylinder_absolute(P, H, C1, z1, R1)
         if s1 < 0:
@@ -67,10 +70,14 @@ def double_cylinder_absolute(P, S, C1, z1, R1, C2, z2, R2):
         if not st.is_wrapped(s2):
             H_new = t2 = S
         moved = distance(H_new, H)
-        H = H_new
         if moved < FIXED_POINT_TOLERANCE:
+            H = H_new
             converged = True
             break
+        if distance(H_new, H_before) < FIXED_POINT_TOLERANCE:
+            break  # the active flags alternate: no consistent path
+        H_before = H
+        H = H_new
     if not converged:
         return st.NOT_CONVERGED, straight, fail_points, fail_tangents, False, False
     active1 = st.is_wrapped(s1)

@@ -16,6 +16,7 @@ NO_WRAP = 0
 WRAPPED = 1
 WRAPPED_RADIUS_REDUCED = 2
 NO_WRAP_RADIUS_REDUCED = 3
+WRAPPED_OPPOSITE_SENSE = 4
 
 END_POINT_ON_AXIS = -1
 COLLINEAR = -2
@@ -29,9 +30,10 @@ STATUS_TEXT = {
     WRAPPED: "wrapped over the obstacle",
     WRAPPED_RADIUS_REDUCED: "wrapped with the radius reduced: an end point lies inside the obstacle",
     NO_WRAP_RADIUS_REDUCED: "straight, radius reduced for the test: an end point lies inside the obstacle",
+    WRAPPED_OPPOSITE_SENSE: "stub: wrapped against the sign of R, no path in the prescribed sense exists",
     END_POINT_ON_AXIS: "an end point is on the obstacle axis (sphere: at the centre): no tangent exists",
     COLLINEAR: "sphere: end points and centre collinear, the wrapping plane is undefined",
-    NOT_CONVERGED: "double cylinder: fixed-point iteration did not converge",
+    NOT_CONVERGED: "double cylinder: fixed-point iteration did not converge (or its active flags alternate)",
     NO_JUNCTION: "stub: no smooth cylinder-to-sphere junction point found",
     ZERO_AXIS: "obstacle axis has zero length",
     NON_FINITE_INPUT: "an input is NaN or infinite",
@@ -41,4 +43,4 @@ STATUS_TEXT = {
 @njit(cache=True)
 def is_wrapped(status):
     """True for a valid result whose path touches the obstacle."""
-    return status == WRAPPED or status == WRAPPED_RADIUS_REDUCED
+    return status == WRAPPED or status == WRAPPED_RADIUS_REDUCED or status == WRAPPED_OPPOSITE_SENSE

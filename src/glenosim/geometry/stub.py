@@ -42,6 +42,8 @@ from .sphere import sphere_core
 # Junction solve: stop when the bracket on the helix arc angle is narrower than this, rad.
 JUNCTION_TOLERANCE = 1e-13
 JUNCTION_MAX_ITERATIONS = 200
+# Samples of dL/du over the helix arc range searched for rises through zero.
+JUNCTION_SCAN = 32
 
 
 @njit(cache=True)
@@ -81,6 +83,15 @@ def _bracketed_root(lo, hi, a, r, lz, hz, sig, u_h):
 
 
 @njit(cache=True)
+def _sphere_arc(theta_w, e1, e2, r, h):
+    """Junction point W at azimuth ``theta_w`` and the great-circle angle from W to the tangent point seen from h."""
+    w = combine(r * math.cos(theta_w), e1, r * math.sin(theta_w), e2)
+    h_len = norm(h)
+    alpha_h = math.atan2(math.sqrt(max(h_len * h_len - r * r, 0.0)), r)
+    return w, math.atan2(norm(cross(w, h)), dot(w, h)) - alpha_h
+
+
+@njit(cache=True)
 def junction_core(l, h, z, r, sgn):
     """Helix on the cylinder from the lower point ``l`` (z <= 0) to the junction circle, then great circle to
     the upper point ``h`` (z > 0); travel l -> h turns in the sense ``sgn`` (+1: counter-clockwise about +z).
@@ -88,8 +99,10 @@ def junction_core(l, h, z, r, sgn):
     Points relative to C (tuples, m); ``r`` > 0 the radius, no end point inside.  With ``u`` the helix arc
     angle and A = a + r u its unrolled in-plane length (a: in-plane tangent length from l), the length is
     L(u) = sqrt(A^2 + l_z^2) + r (psi(u) - alpha_h) + sqrt(|h|^2 - r^2), psi the angle W-C-h.  dL/du = 0 is the
-    no-kink condition.  Returns ``(status, length, q, t, tq, tt)``: cylinder contact point q, sphere contact
-    point t and the unit path tangents there (pointing from l toward h).
+    no-kink condition.  The slope is sampled at ``JUNCTION_SCAN`` points on [0, u_h] (u_h: azimuth of h), each
+    rise through zero is solved, and the shortest valid (non-negative sphere arc) junction is kept.
+    Returns ``(status, length, q, t, tq, tt)``: cylinder contact point q, sphere contact point t and the unit path
+    tangents there (pointing from l toward h); ``NO_JUNCTION`` if there is none.
     """
     lz = dot(l, z)
     hz = dot(h, z)
@@ -110,40 +123,66 @@ def junction_core(l, h, z, r, sgn):
     u_h = sgn * theta_h - alpha_l  # in (-3 pi / 2, pi]
     if u_h < 0.0:
         u_h += 2.0 * math.pi
-    # The slope increases on [u_h - pi/2, u_h] and is positive at u_h; look there first, then below.
-    u_mid = max(0.0, u_h - 0.5 * math.pi)
-    g_mid, _ = _junction_slope(u_mid, a, r, lz, hz, sig, u_h)
-    if g_mid < 0.0:
-        converged, u = _bracketed_root(u_mid, u_h, a, r, lz, hz, sig, u_h)
-    else:
-        g0, _ = _junction_slope(0.0, a, r, lz, hz, sig, u_h)
-        if u_mid > 0.0 and g0 < 0.0:
-            converged, u = _bracketed_root(0.0, u_mid, a, r, lz, hz, sig, u_h)
-        else:
-            return st.NO_JUNCTION, straight, l, h, line, line
-    if not converged:
-        return st.NOT_CONVERGED, straight, l, h, line, line
+    c = math.sqrt(max(dot(h, h) - r * r, 0.0))
+    best_u = -1.0
+    best_length = math.inf
+    lo = 0.0
+    g_lo, _ = _junction_slope(lo, a, r, lz, hz, sig, u_h)
+    for i in range(1, JUNCTION_SCAN + 1):
+        hi = u_h * i / JUNCTION_SCAN
+        g_hi, _ = _junction_slope(hi, a, r, lz, hz, sig, u_h)
+        if g_lo < 0.0 <= g_hi:
+            converged, u = _bracketed_root(lo, hi, a, r, lz, hz, sig, u_h)
+            if not converged:
+                return st.NOT_CONVERGED, straight, l, h, line, line
+            A = a + r * u
+            _, phi_sphere = _sphere_arc(sgn * (alpha_l + u), e1, e2, r, h)
+            length = math.sqrt(A * A + lz * lz) + r * phi_sphere + c
+            if phi_sphere >= 0.0 and length < best_length:
+                best_u = u
+                best_length = length
+        lo = hi
+        g_lo = g_hi
+    if best_u < 0.0:
+        return st.NO_JUNCTION, straight, l, h, line, line
+    u = best_u
     A = a + r * u
     theta_q = sgn * alpha_l
-    theta_w = sgn * (alpha_l + u)
-    w = combine(r * math.cos(theta_w), e1, r * math.sin(theta_w), e2)
+    w, _ = _sphere_arc(sgn * (alpha_l + u), e1, e2, r, h)
     q_height = lz * r * u / A if A > 0.0 else lz
     q_plane = combine(r * math.cos(theta_q), e1, r * math.sin(theta_q), e2)
     q = add(q_plane, scale(q_height, z))
-    h_len = norm(h)
-    c = math.sqrt(max(h_len * h_len - r * r, 0.0))
     alpha_h = math.atan2(c, r)
-    psi = math.atan2(norm(cross(w, h)), dot(w, h))
-    phi_sphere = psi - alpha_h
-    if phi_sphere < 0.0:
-        return st.NO_JUNCTION, straight, l, h, line, line
-    hh = scale(1.0 / h_len, h)
+    hh = scale(1.0 / norm(h), h)
     m = combine(1.0, w, -dot(w, hh), hh)
     t = combine(r * math.cos(alpha_h), hh, r * math.sin(alpha_h) / norm(m), m)
-    length = math.sqrt(A * A + lz * lz) + r * phi_sphere + c
     tq = unit_or_zero(combine(sgn * A / r, cross(z, q_plane), -lz, z))
     tt = unit_or_zero(cross(unit_or_zero(cross(w, h)), t))
-    return st.WRAPPED, length, q, t, tq, tt
+    return st.WRAPPED, best_length, q, t, tq, tt
+
+
+@njit(cache=True)
+def _straddle(l, h, z, r, sgn, sig):
+    """The cases for l below and h above the junction plane, in the turning sense ``sgn``; ``(accepted, result)``."""
+    if sig > r:
+        result = cylinder_core(l, h, z, sgn * r)
+        if result[0] < 0 or not st.is_wrapped(result[0]) or dot(result[3], z) <= 0.0:
+            return True, result
+    result = sphere_core(l, h, r)
+    if result[0] < 0 or not st.is_wrapped(result[0]) or dot(result[2], z) > 0.0:
+        return True, result
+    result = junction_core(l, h, z, r, sgn)
+    return result[0] != st.NO_JUNCTION, result
+
+
+@njit(cache=True)
+def _straddle_opposite(l, h, z, r, sgn, sig):
+    """Retry in the opposite turning sense: a cylinder wrap with both contacts at z <= 0, else a junction path."""
+    if sig > r:
+        result = cylinder_core(l, h, z, -sgn * r)
+        if st.is_wrapped(result[0]) and dot(result[3], z) <= 0.0:
+            return result
+    return junction_core(l, h, z, r, -sgn)
 
 
 @njit(cache=True)
@@ -172,26 +211,27 @@ def stub_core(p, s, z, R):
     if min(d_l, d_h) < r:
         r = min(d_l, d_h)
         reduced = True
+    opposite = False
     if lz > 0.0:
         status, length, q, t, tq, tt = sphere_core(l, h, r)
     elif hz <= 0.0:
         status, length, q, t, tq, tt = cylinder_core(l, h, z, sgn * r)
     else:
-        status = st.NO_WRAP
-        accepted = False
-        if sig > r:
-            status, length, q, t, tq, tt = cylinder_core(l, h, z, sgn * r)
-            accepted = status < 0 or not st.is_wrapped(status) or dot(t, z) <= 0.0
+        accepted, (status, length, q, t, tq, tt) = _straddle(l, h, z, r, sgn, sig)
         if not accepted:
-            status, length, q, t, tq, tt = sphere_core(l, h, r)
-            accepted = status < 0 or not st.is_wrapped(status) or dot(q, z) > 0.0
-        if not accepted:
-            status, length, q, t, tq, tt = junction_core(l, h, z, r, sgn)
+            status, length, q, t, tq, tt = _straddle_opposite(l, h, z, r, sgn, sig)
+            if st.is_wrapped(status):
+                opposite = True
     if status < 0:
         return status, distance(p, s), p, s, line, line
     if not st.is_wrapped(status):
         return (st.NO_WRAP_RADIUS_REDUCED if reduced else st.NO_WRAP), distance(p, s), p, s, line, line
-    status = st.WRAPPED_RADIUS_REDUCED if reduced else st.WRAPPED
+    if reduced:
+        status = st.WRAPPED_RADIUS_REDUCED
+    elif opposite:
+        status = st.WRAPPED_OPPOSITE_SENSE
+    else:
+        status = st.WRAPPED
     if swapped:
         return status, length, t, q, scale(-1.0, tt), scale(-1.0, tq)
     return status, length, q, t, tq, tt

@@ -1,0 +1,129 @@
+"""Virtual work: each GH moment-arm component equals -dL/dtheta for a small rotation theta of the humerus about
+the thorax axis of that component, the girdle held still (central differences).
+
+All 15 GH-spanning lines of the full model, over a grid of humerus orientations (ISB plane of elevation,
+elevation, axial rotation) with the girdle placed by the model's rhythm.  A check is skipped when the obstacle's
+status differs between the evaluations within the margin (a wrap switching on or off, a radius change), when the
+first humerus-fixed point or the line of action jumps there (a branch switch, e.g. a double-cylinder part
+switching on), and where the source's radius safeguard is active (the obstacle then changes size with the pose,
+so virtual work does not apply).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from glenosim.geometry import status as st
+from glenosim.geometry.arrays import HUMERUS
+from glenosim.geometry.paths import evaluate, moment_arm_matrix
+from glenosim.kinematics.girdle import kinematics_arrays, shoulder_pose
+from glenosim.kinematics.rotations import (
+    coordinates_from_rotation,
+    partial_angular_velocities,
+    rot_x,
+    rot_y,
+    rot_z,
+    rotation_from_isb,
+)
+from glenosim.model.load import load_model
+
+STEP = 1e-6  # rad, central-difference step
+MARGIN = 1e-4  # rad, no status change or jump allowed within this
+JUMP = 1e-3  # m (point) or unit-vector change (direction) over +-MARGIN taken as a branch switch
+TOLERANCE = 1e-6  # m
+ROTATIONS = (rot_x, rot_y, rot_z)
+
+PLANES = np.radians([-20.0, 10.0, 40.0, 70.0, 100.0])
+ELEVATIONS = np.radians([5.0, 30.0, 60.0, 90.0, 120.0])
+AXIALS = np.radians([-50.0, -15.0, 20.0, 50.0])
+
+
+@pytest.fixture(scope="module")
+def model():
+    return load_model("full")
+
+
+def _poses(model):
+    kin = kinematics_arrays(model)
+    for plane in PLANES:
+        for elevation in ELEVATIONS:
+            for axial in AXIALS:
+                q = coordinates_from_rotation(rotation_from_isb(plane, elevation, axial - plane))
+                body_R, body_origin = np.empty((4, 3, 3)), np.empty((4, 3))
+                shoulder_pose(kin, q, np.zeros(3), body_R, body_origin, np.empty((3, 3)), np.empty(3))
+                yield q, body_R, body_origin
+
+
+def _rotated(body_R, axis, angle):
+    R = body_R.copy()
+    R[HUMERUS] = ROTATIONS[axis](angle) @ body_R[HUMERUS]
+    return R
+
+
+def test_moment_arms_are_minus_length_gradient(model):
+    arrays = model.arrays
+    names = model.muscle_names
+    n = len(names)
+    checked, skipped, reduced, failed = (np.zeros(n, int) for _ in range(4))
+    worst = np.zeros(n)
+    failures = []
+    for q, body_R, body_origin in _poses(model):
+        g0 = evaluate(body_R, body_origin, arrays)
+        assert np.all(np.isfinite(g0.length)) and np.all(np.isfinite(g0.arm))
+        for axis in range(3):
+            ev = {s: evaluate(_rotated(body_R, axis, s), body_origin, arrays)
+                  for s in (-MARGIN, -STEP, STEP, MARGIN)}
+            for j in range(n):
+                if g0.status[j] < 0:
+                    failed[j] += 1
+                    continue
+                if g0.status[j] == st.WRAPPED_RADIUS_REDUCED:
+                    reduced[j] += 1
+                    continue
+                same = all(e.status[j] == g0.status[j] for e in ev.values())
+                smooth = (np.linalg.norm(ev[MARGIN].point[j] - ev[-MARGIN].point[j]) < JUMP
+                          and np.linalg.norm(ev[MARGIN].direction[j] - ev[-MARGIN].direction[j]) < JUMP)
+                if not (same and smooth):
+                    skipped[j] += 1
+                    continue
+                dL = (ev[STEP].length[j] - ev[-STEP].length[j]) / (2 * STEP)
+                err = abs(g0.arm[j, axis] + dL)
+                worst[j] = max(worst[j], err)
+                checked[j] += 1
+                if err > TOLERANCE:
+                    failures.append((names[j], np.degrees(q).round(1), axis, g0.arm[j, axis], -dL))
+    for j, name in enumerate(names):
+        print(f"{name:16s} checked {checked[j]:4d} skipped {skipped[j]:3d} radius-reduced {reduced[j]:3d} "
+              f"failed {failed[j]:2d}  max |arm + dL/dtheta| = {worst[j]:.1e} m")
+    assert not failures, failures[:5]
+    # every line is really exercised over most of the grid; wrapping failures are rare
+    assert np.all(checked > 0.8 * (checked + skipped + reduced + failed))
+    assert failed.sum() <= 0.01 * (checked + skipped + reduced + failed).sum()
+
+
+def test_generalized_moment_arms_are_minus_dL_dq(model):
+    """B = E^T W equals -dL/dq with the girdle held still (the humerus rotated through q alone)."""
+    from glenosim.kinematics.rotations import humerus_rotation
+
+    arrays = model.arrays
+    h = 1e-6
+    n_checked = 0
+    for q, body_R, body_origin in _poses(model):
+        g0 = evaluate(body_R, body_origin, arrays)
+        B = moment_arm_matrix(partial_angular_velocities(q), g0.arm)
+        for k in range(3):
+            dq = np.zeros(3)
+            dq[k] = h
+            plus, minus = body_R.copy(), body_R.copy()
+            plus[HUMERUS] = humerus_rotation(q + dq)
+            minus[HUMERUS] = humerus_rotation(q - dq)
+            gp, gm = evaluate(plus, body_origin, arrays), evaluate(minus, body_origin, arrays)
+            ok = (gp.status == g0.status) & (gm.status == g0.status) & (g0.status != st.WRAPPED_RADIUS_REDUCED)
+            ok &= g0.status >= 0
+            ok &= np.linalg.norm(gp.point - gm.point, axis=1) < JUMP
+            dLdq = (gp.length - gm.length) / (2 * h)
+            np.testing.assert_allclose(B[k, ok], -dLdq[ok], atol=TOLERANCE)
+            n_checked += ok.sum()
+    assert n_checked > 0.8 * 3 * len(PLANES) * len(ELEVATIONS) * len(AXIALS) * model.n_muscles
+    assert math.isfinite(n_checked)
