@@ -1,0 +1,457 @@
+"""Load-sharing quadratic programme: muscle forces that produce a required generalized force.
+
+The problem (seed paper Eq. 3; DESIGN.md section 4)::
+
+    minimise   sum_j w_j F_j**2
+    subject to B @ F = D,   lo <= F <= hi
+
+``B`` (3 x n, m) is the quasi-moment-arm matrix ``E(q)^T W(q)``: row ``k`` belongs to the generalized
+coordinate ``COORDINATE_NAMES[k]`` (flexion, abduction, external_rotation; see ``kinematics.rotations``), column
+``j`` to muscle ``j``.  ``D`` (3, N m) is the generalized force along the same coordinates, ``F`` (n, N) the
+muscle tensions, ``w`` (n) positive weights; the default cost is the sum of squared stresses, ``w = 1/PCSA**2``
+(m^-4, see :func:`stress_squared_weights`).  These are generalized (coordinate) components, not vectors in a
+Cartesian frame.  For the feedback QP pass shifted bounds ``lo - F_ff``, ``hi - F_ff``; ``lo`` may then be
+negative.  Infinite bounds are allowed.
+
+Method.  With diagonal weights and box bounds the Lagrangian dual has one unknown per coordinate (3)::
+
+    g(lam) = lam . D + sum_j min_{lo_j <= F_j <= hi_j} (w_j F_j**2 - (b_j . lam) F_j),
+    F(lam) = clip(B^T lam / (2 w), lo, hi),       grad g = D - B F(lam),
+
+concave and piecewise quadratic.  A semismooth Newton method solves ``B F(lam) = D``: its generalized Jacobian
+is ``H = sum_{free j} b_j b_j^T / (2 w_j)`` (a muscle is free when ``lo <= b_j . lam / (2 w_j) <= hi``)
+(Qi & Sun 1993, Math Program 58:353).  Each step goes to the exact maximum of ``g`` along the Newton direction,
+found by walking the breakpoints of the piecewise-linear directional derivative, so ``g`` increases
+monotonically and the method converges from any start.  At the correct active set one Newton step is exact,
+so a handful of iterations suffices.  Warm starts pass the previous ``lam``; a zero ``lam`` is a cold start
+whose first step treats every muscle as free (the weighted least-norm solution).
+
+Infeasibility and reserves.  When no ``F`` in the box gives ``B F = D`` (too much load, or a direction no
+muscle can actuate) reserve torques ``r`` (3, N m, same coordinates as ``D``) with cost
+``reserve_weight * |r|**2`` enter the constraint, ``B F + r = D`` (as OpenSim CMC does).  That
+reserve-augmented QP is always feasible and its dual (``H + I/(2 reserve_weight)``) strongly concave.  The
+kernel works in two phases:
+
+1. the hard QP, Newton regularized by ``I/(2 reserve_weight)``.  If it converges the answer is the hard QP's
+   own solution and the reserves are exactly zero (``QP_OK``).  Infeasibility is *proven* when the current
+   ``u = lam/|lam|`` separates ``D`` from the set of reachable generalized forces, ``u . D > max_box u . B F``
+   (Farkas); this is what the iterates do on an infeasible problem, since ``g`` grows without bound along
+   such a ``u``.
+2. otherwise the reserve-augmented QP is solved and returned (``QP_RESERVES_USED`` when proven infeasible,
+   ``QP_RESERVES_FALLBACK`` when phase 1 ran out of iterations without a proof, e.g. ``D`` on the edge of the
+   reachable set).  The reserves returned are ``D - B F``, so ``B F + r = D`` holds to round-off.
+
+So a feasible problem never has its muscle forces perturbed by the reserve weight, and an infeasible one gets
+the exact solution of the reserve-augmented QP.  The weight only sets how the excess is shared in the
+infeasible case: the default :data:`DEFAULT_RESERVE_WEIGHT` is for stress-squared muscle weights, where a
+muscle producing 1 N m through a 1-5 cm arm costs at most about 5e10 per (N m)**2; with other muscle weights
+scale it accordingly (keep ``1/(2 reserve_weight)`` above about 1e-14 of ``trace(B W^-1 B^T)/2`` so the dual
+Hessian stays well conditioned).
+
+Multipliers ``lam`` (3, cost units per N m) satisfy ``2 w_j F_j - b_j . lam = mu_j`` with ``mu_j >= 0`` only
+where ``F_j = lo_j`` and ``mu_j <= 0`` only where ``F_j = hi_j``; with reserves also ``lam = 2 reserve_weight r``.
+
+The kernel :func:`solve_load_sharing` is ``numba.njit(cache=True)``, allocates nothing and never raises: bad
+input (shapes, NaN, non-positive weights, ``lo > hi``) gives ``QP_BAD_INPUT`` and NaN outputs.  The first call
+compiles it (a few seconds; cached on disk afterwards).  :func:`load_sharing` validates and wraps it.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from glenosim.errors import InputError
+
+N_DOF = 3
+
+QP_OK = 0
+QP_RESERVES_USED = 1
+QP_RESERVES_FALLBACK = 2
+QP_MAX_ITER = 3
+QP_BAD_INPUT = 4
+
+QP_STATUS_PHRASES = {
+    QP_OK: "solved by muscles alone; reserves are zero",
+    QP_RESERVES_USED: "infeasible for muscles alone (proven); reserve torques carry the rest",
+    QP_RESERVES_FALLBACK: (
+        "muscles alone not solved within the iteration limit (at or near the edge of what they can produce); "
+        "reserve torques carry the rest"
+    ),
+    QP_MAX_ITER: "reserve-augmented QP not converged within the iteration limit; last iterate returned",
+    QP_BAD_INPUT: "bad input (shape, NaN, weight <= 0, lo > hi or reserve_weight <= 0); outputs are NaN",
+}
+RESERVE_STATUSES = (QP_RESERVES_USED, QP_RESERVES_FALLBACK, QP_MAX_ITER)
+
+DEFAULT_RESERVE_WEIGHT = 1.0e16
+"""Reserve cost per (N m)**2, in the units of ``w F**2`` (Pa**2 for stress-squared weights)."""
+
+MAX_NEWTON_ITERATIONS = 50
+"""Newton iterations allowed in each phase."""
+RESIDUAL_RTOL = 1.0e-12
+"""Converged when ``|D - B F - r|_inf <= RESIDUAL_RTOL * max_k (|D_k| + sum_j |B_kj F_j| + |r_k|)``."""
+STALL_RTOL = 1.0e-8
+"""Reserve phase only: a residual below this (relative, as above) that stops decreasing counts as converged."""
+FARKAS_RTOL = 1.0e-9
+"""A separating direction must beat round-off by this relative margin to count as a proof."""
+PIVOT_FLOOR_RTOL = 1.0e-15
+HARD_SHIFT_RTOL = 1.0e-12
+"""Phase 1 adds ``min(1/(2 reserve_weight), HARD_SHIFT_RTOL * trace(B W^-1 B^T)/2)`` to the Jacobian's diagonal."""
+REBASE_RATIO = 1.0e-6
+"""``lam`` is held as ``base + mu``; ``mu`` is folded into ``base`` after a step unless ``|mu| <= REBASE_RATIO |base|``."""
+
+_CONVERGED = 0
+_PROVEN_INFEASIBLE = 1
+_NOT_CONVERGED = 2
+
+
+@njit(cache=True)
+def _solve_spd3(a00, a01, a02, a11, a12, a22, b0, b1, b2):
+    """Solve the symmetric positive definite 3 x 3 system ``A x = b`` by LDL^T, pivots floored at round-off."""
+    floor = PIVOT_FLOOR_RTOL * (a00 + a11 + a22)
+    d0 = max(a00, floor)
+    l10 = a01 / d0
+    l20 = a02 / d0
+    d1 = max(a11 - l10 * a01, floor)
+    l21 = (a12 - l20 * a01) / d1
+    d2 = max(a22 - l20 * a02 - l21 * l21 * d1, floor)
+    y1 = b1 - l10 * b0
+    y2 = b2 - l20 * b0 - l21 * y1
+    x2 = y2 / d2
+    x1 = y1 / d1 - l21 * x2
+    x0 = b0 / d0 - l10 * x1 - l20 * x2
+    return x0, x1, x2
+
+
+@njit(cache=True)
+def _dot_split(b0, b1, b2, base, mu):
+    """``b . (base + mu)`` as ``b . base + b . mu``, so that a small ``mu`` is not lost against a large ``base``."""
+    return (b0 * base[0] + b1 * base[1] + b2 * base[2]) + (b0 * mu[0] + b1 * mu[1] + b2 * mu[2])
+
+
+@njit(cache=True)
+def _evaluate(B, D, weights, lo, hi, base, mu, rho, all_free, F):
+    """Write ``F = clip(B^T lam / 2w, lo, hi)`` and return the Newton data at ``lam = base + mu``.
+
+    Returns the free-set Jacobian ``H`` (h00, h01, h02, h11, h12, h22; every muscle counted when ``all_free``),
+    the residual ``e = D - B F - rho lam`` (rho = 1/(2 reserve_weight) with reserves, 0 without), the
+    residual scale ``max_k (|D_k| + sum_j |B_kj F_j| + |rho lam_k|)``, and the Farkas gap
+    ``lam . D - sum_j max(lo_j c_j, hi_j c_j)`` (``c = B^T lam``) with its round-off scale.
+    """
+    l0, l1, l2 = base[0] + mu[0], base[1] + mu[1], base[2] + mu[2]
+    h00 = h01 = h02 = h11 = h12 = h22 = 0.0
+    bf0 = bf1 = bf2 = 0.0
+    s0 = s1 = s2 = 0.0
+    gap = l0 * D[0] + l1 * D[1] + l2 * D[2]
+    gap_scale = abs(l0 * D[0]) + abs(l1 * D[1]) + abs(l2 * D[2])
+    for j in range(F.shape[0]):
+        b0, b1, b2 = B[0, j], B[1, j], B[2, j]
+        c = _dot_split(b0, b1, b2, base, mu)
+        inv2w = 0.5 / weights[j]
+        s = c * inv2w
+        if s < lo[j]:
+            f = lo[j]
+        elif s > hi[j]:
+            f = hi[j]
+        else:
+            f = s
+        F[j] = f
+        if all_free or lo[j] <= s <= hi[j]:
+            h00 += b0 * b0 * inv2w
+            h01 += b0 * b1 * inv2w
+            h02 += b0 * b2 * inv2w
+            h11 += b1 * b1 * inv2w
+            h12 += b1 * b2 * inv2w
+            h22 += b2 * b2 * inv2w
+        bf0 += b0 * f
+        bf1 += b1 * f
+        bf2 += b2 * f
+        s0 += abs(b0 * f)
+        s1 += abs(b1 * f)
+        s2 += abs(b2 * f)
+        if c != 0.0:
+            support = max(lo[j] * c, hi[j] * c)
+            gap -= support
+            gap_scale += abs(support)
+    e0 = D[0] - bf0 - rho * base[0] - rho * mu[0]
+    e1 = D[1] - bf1 - rho * base[1] - rho * mu[1]
+    e2 = D[2] - bf2 - rho * base[2] - rho * mu[2]
+    scale = max(
+        abs(D[0]) + s0 + abs(rho * l0),
+        max(abs(D[1]) + s1 + abs(rho * l1), abs(D[2]) + s2 + abs(rho * l2)),
+    )
+    return h00, h01, h02, h11, h12, h22, e0, e1, e2, scale, gap, gap_scale
+
+
+@njit(cache=True)
+def _clip_integral(c, delta, two_w, lo, hi):
+    """``integral_0^delta clip((c + y) / two_w, lo, hi) dy`` (N m), exact, without forming ``c + delta``."""
+    if delta == 0.0:
+        return 0.0
+    if delta > 0.0:
+        y0, y1, sign = 0.0, delta, 1.0
+    else:
+        y0, y1, sign = delta, 0.0, -1.0
+    o_lo = two_w * lo - c
+    o_hi = two_w * hi - c
+    total = 0.0
+    if y0 < o_lo:
+        total += lo * (min(y1, o_lo) - y0)
+    if y1 > o_hi:
+        total += hi * (y1 - max(y0, o_hi))
+    p0 = max(y0, o_lo)
+    p1 = min(y1, o_hi)
+    if p1 > p0:
+        total += (p1 - p0) * (c + 0.5 * (p0 + p1)) / two_w
+    return sign * total
+
+
+@njit(cache=True)
+def _dual_increment(B, D, weights, lo, hi, base, mu, d0, d1, d2, t, rho):
+    """``g(lam + t d) - g(lam)``, ``lam = base + mu``, for the dual with reserve term ``-rho |lam|^2 / 2``."""
+    l0, l1, l2 = base[0] + mu[0], base[1] + mu[1], base[2] + mu[2]
+    lin = t * (d0 * D[0] + d1 * D[1] + d2 * D[2])
+    res = rho * t * (l0 * d0 + l1 * d1 + l2 * d2 + 0.5 * t * (d0 * d0 + d1 * d1 + d2 * d2))
+    inc = lin - res
+    for j in range(weights.shape[0]):
+        b0, b1, b2 = B[0, j], B[1, j], B[2, j]
+        c = _dot_split(b0, b1, b2, base, mu)
+        delta = t * (b0 * d0 + b1 * d1 + b2 * d2)
+        inc -= _clip_integral(c, delta, 2.0 * weights[j], lo[j], hi[j])
+    return inc
+
+
+@njit(cache=True)
+def _line_maximum(B, weights, lo, hi, base, mu, d0, d1, d2, slope, rho):
+    """Exact maximiser ``t > 0`` of the dual along ``lam + t d``, given its slope ``slope > 0`` at ``t = 0``.
+
+    The slope ``d . (D - B F(lam + t d)) - rho d . (lam + t d)`` is piecewise linear and decreasing in ``t``;
+    walk its breakpoints (a muscle entering or leaving its bounds) until it changes sign.  If the dual grows
+    without bound along ``d`` (possible only without reserves, ``rho = 0``), return ``max(t_last, 1)``.
+    """
+    t = 0.0
+    dd = d0 * d0 + d1 * d1 + d2 * d2
+    for _ in range(2 * weights.shape[0] + 1):
+        curvature = rho * dd
+        t_next = np.inf
+        for j in range(weights.shape[0]):
+            delta = B[0, j] * d0 + B[1, j] * d1 + B[2, j] * d2
+            if delta == 0.0:
+                continue
+            two_w = 2.0 * weights[j]
+            c = _dot_split(B[0, j], B[1, j], B[2, j], base, mu)
+            t_lo = (two_w * lo[j] - c) / delta
+            t_hi = (two_w * hi[j] - c) / delta
+            t_enter, t_exit = (t_lo, t_hi) if delta > 0.0 else (t_hi, t_lo)
+            if t_enter <= t < t_exit:
+                curvature += delta * delta / two_w
+            if t < t_enter < t_next:
+                t_next = t_enter
+            if t < t_exit < t_next:
+                t_next = t_exit
+        if curvature > 0.0 and t + slope / curvature <= t_next:
+            return t + slope / curvature
+        if t_next == np.inf:
+            return max(t, 1.0)
+        slope -= curvature * (t_next - t)
+        t = t_next
+        if slope <= 0.0:
+            return t
+    return t
+
+
+@njit(cache=True)
+def _newton(B, D, weights, lo, hi, lam, F, shift, rho, prove_infeasible, accept_stall):
+    """Semismooth Newton ascent on the dual from ``lam`` (updated in place); ``F`` is left at ``F(lam)``.
+
+    ``shift`` is added to the Jacobian's diagonal, ``rho`` is the reserve term of the dual (0 for the hard
+    QP).  Each step is the exact maximum of the dual along the Newton direction.  ``lam`` is carried as
+    ``base + mu`` so that the last small steps are resolved even when ``|lam|`` is large and nearly
+    orthogonal to a free muscle's ``b_j`` (reserves with a large weight).  With ``accept_stall`` a residual
+    below ``STALL_RTOL`` that no longer decreases counts as converged (round-off floor of an ill-conditioned
+    Jacobian).  Returns (outcome, iterations).
+    """
+    base = (lam[0], lam[1], lam[2])
+    mu = (0.0, 0.0, 0.0)
+    cold = base[0] == 0.0 and base[1] == 0.0 and base[2] == 0.0
+    outcome = _NOT_CONVERGED
+    it = 0
+    previous = np.inf
+    while True:
+        h00, h01, h02, h11, h12, h22, e0, e1, e2, scale, gap, gap_scale = _evaluate(
+            B, D, weights, lo, hi, base, mu, rho, cold and it == 0, F
+        )
+        residual = max(abs(e0), max(abs(e1), abs(e2)))
+        if residual <= RESIDUAL_RTOL * scale or (
+            accept_stall and residual >= previous and residual <= STALL_RTOL * scale
+        ):
+            outcome = _CONVERGED
+            break
+        previous = residual
+        if prove_infeasible and gap > FARKAS_RTOL * gap_scale:
+            outcome = _PROVEN_INFEASIBLE
+            break
+        if it == MAX_NEWTON_ITERATIONS:
+            break
+        it += 1
+        d0, d1, d2 = _solve_spd3(h00 + shift, h01, h02, h11 + shift, h12, h22 + shift, e0, e1, e2)
+        slope = e0 * d0 + e1 * d1 + e2 * d2
+        if not slope > 0.0:
+            break
+        t = _line_maximum(B, weights, lo, hi, base, mu, d0, d1, d2, slope, rho)
+        mu = (mu[0] + t * d0, mu[1] + t * d1, mu[2] + t * d2)
+        mu_size = max(abs(mu[0]), max(abs(mu[1]), abs(mu[2])))
+        if mu_size > REBASE_RATIO * max(abs(base[0]), max(abs(base[1]), abs(base[2]))):
+            base = (base[0] + mu[0], base[1] + mu[1], base[2] + mu[2])
+            mu = (0.0, 0.0, 0.0)
+    lam[0], lam[1], lam[2] = base[0] + mu[0], base[1] + mu[1], base[2] + mu[2]
+    return outcome, it
+
+
+@njit(cache=True)
+def _valid_input(B, D, weights, lo, hi, reserve_weight, F_out, reserve_out, lam):
+    n = weights.shape[0]
+    if B.shape[0] != N_DOF or B.shape[1] != n or D.shape[0] != N_DOF or lam.shape[0] != N_DOF:
+        return False
+    if lo.shape[0] != n or hi.shape[0] != n or F_out.shape[0] != n or reserve_out.shape[0] != N_DOF:
+        return False
+    if not (np.isfinite(reserve_weight) and reserve_weight > 0.0):
+        return False
+    for k in range(N_DOF):
+        if not np.isfinite(D[k]):
+            return False
+    for j in range(n):
+        if not (np.isfinite(weights[j]) and weights[j] > 0.0):
+            return False
+        if np.isnan(lo[j]) or np.isnan(hi[j]) or lo[j] > hi[j] or lo[j] == np.inf or hi[j] == -np.inf:
+            return False
+        for k in range(N_DOF):
+            if not np.isfinite(B[k, j]):
+                return False
+    return True
+
+
+@njit(cache=True)
+def solve_load_sharing(B, D, weights, lo, hi, reserve_weight, lam, F_out, reserve_out):
+    """Solve the load-sharing QP, with reserve torques if muscles alone cannot produce ``D``.
+
+    B (3, n) quasi-moment arms, m; D (3,) generalized force, N m; weights (n,) > 0, cost per N**2;
+    lo, hi (n,) force bounds, N; reserve_weight > 0, cost per (N m)**2.  Rows of B and entries of D are the
+    generalized coordinates (module docstring).  lam (3,) in/out: warm-start multipliers (zeros for a cold
+    start, NaN reset to zeros), the solution's on return.  F_out (n,) receives the forces (N), reserve_out
+    (3,) the reserve torques (N m, zero unless reserves were needed).
+
+    Returns (status, iterations): a ``QP_*`` code and the Newton iterations used over both phases.
+    """
+    if not _valid_input(B, D, weights, lo, hi, reserve_weight, F_out, reserve_out, lam):
+        F_out[:] = np.nan
+        reserve_out[:] = np.nan
+        return QP_BAD_INPUT, 0
+    if not (np.isfinite(lam[0]) and np.isfinite(lam[1]) and np.isfinite(lam[2])):
+        lam[:] = 0.0
+    rho = 0.5 / reserve_weight
+    trace = 0.0
+    for j in range(weights.shape[0]):
+        trace += (B[0, j] * B[0, j] + B[1, j] * B[1, j] + B[2, j] * B[2, j]) * (0.5 / weights[j])
+    shift = min(rho, HARD_SHIFT_RTOL * trace) if trace > 0.0 else rho
+    zero = (0.0, 0.0, 0.0)
+    if _dual_increment(B, D, weights, lo, hi, (lam[0], lam[1], lam[2]), zero, -lam[0], -lam[1], -lam[2], 1.0, 0.0) > 0.0:
+        lam[:] = 0.0
+    warm = (lam[0], lam[1], lam[2])
+    outcome, iters_hard = _newton(B, D, weights, lo, hi, lam, F_out, shift, 0.0, True, False)
+    if outcome == _CONVERGED:
+        reserve_out[:] = 0.0
+        return QP_OK, iters_hard
+    step = (lam[0] - warm[0], lam[1] - warm[1], lam[2] - warm[2])
+    if not _dual_increment(B, D, weights, lo, hi, warm, zero, step[0], step[1], step[2], 1.0, rho) > 0.0:
+        lam[0], lam[1], lam[2] = warm
+    outcome_reserve, iters_reserve = _newton(B, D, weights, lo, hi, lam, F_out, rho, rho, False, True)
+    for k in range(N_DOF):
+        torque = 0.0
+        for j in range(F_out.shape[0]):
+            torque += B[k, j] * F_out[j]
+        reserve_out[k] = D[k] - torque
+    if outcome_reserve != _CONVERGED:
+        status = QP_MAX_ITER
+    elif outcome == _PROVEN_INFEASIBLE:
+        status = QP_RESERVES_USED
+    else:
+        status = QP_RESERVES_FALLBACK
+    return status, iters_hard + iters_reserve
+
+
+class LoadSharingResult(NamedTuple):
+    """Solution of the load-sharing QP.
+
+    forces (n,) muscle tensions, N; reserves (3,) reserve generalized torques, N m (zero when ``status`` is
+    ``QP_OK``); status a ``QP_*`` code; iterations Newton iterations; multipliers (3,) the equality
+    multipliers ``lam``, cost per N m (pass them back as ``lam0`` to warm-start the next solve).
+    """
+
+    forces: np.ndarray
+    reserves: np.ndarray
+    status: int
+    iterations: int
+    multipliers: np.ndarray
+
+    @property
+    def reserves_used(self) -> bool:
+        """True when muscles alone did not produce ``D`` and reserves carry part of it."""
+        return self.status in RESERVE_STATUSES
+
+    @property
+    def message(self) -> str:
+        return QP_STATUS_PHRASES[self.status]
+
+
+def stress_squared_weights(pcsa):
+    """Weights ``1/PCSA**2`` (m^-4) that make ``sum w F**2`` the sum of squared muscle stresses (Pa**2)."""
+    pcsa = np.asarray(pcsa, dtype=np.float64)
+    if pcsa.ndim != 1 or not np.all(np.isfinite(pcsa)) or np.any(pcsa <= 0.0):
+        raise InputError("stress_squared_weights(pcsa)", "a 1-D array of finite PCSA > 0 (m^2)", repr(pcsa))
+    return 1.0 / pcsa**2
+
+
+def _vector(name, value, size, allow_inf=False):
+    array = np.ascontiguousarray(value, dtype=np.float64)
+    if array.shape != (size,):
+        raise InputError(f"load_sharing({name})", f"shape ({size},)", f"shape {array.shape}")
+    bad = np.isnan(array) if allow_inf else ~np.isfinite(array)
+    if np.any(bad):
+        j = int(np.flatnonzero(bad)[0])
+        raise InputError(f"load_sharing({name}[{j}])", "a finite number" if not allow_inf else "a number", "NaN")
+    return array
+
+
+def load_sharing(B, D, weights, lo, hi, reserve_weight=DEFAULT_RESERVE_WEIGHT, lam0=None) -> LoadSharingResult:
+    """Validate the inputs and solve the load-sharing QP (module docstring; kernel :func:`solve_load_sharing`).
+
+    B (3, n) quasi-moment arms, m; D (3,) generalized force, N m; weights (n,) > 0; lo, hi (n,) force
+    bounds, N (may be infinite, ``lo <= hi``); reserve_weight > 0, cost per (N m)**2; lam0 (3,) warm start
+    (``multipliers`` of a previous result) or None for a cold start.  Raises :class:`InputError` on bad input.
+    """
+    B = np.ascontiguousarray(B, dtype=np.float64)
+    if B.ndim != 2 or B.shape[0] != N_DOF or B.shape[1] < 1:
+        raise InputError("load_sharing(B)", f"shape ({N_DOF}, n_muscles) with n_muscles >= 1", f"shape {B.shape}")
+    if not np.all(np.isfinite(B)):
+        raise InputError("load_sharing(B)", "finite moment arms", "NaN or inf")
+    n = B.shape[1]
+    D = _vector("D", D, N_DOF)
+    weights = _vector("weights", weights, n)
+    lo = _vector("lo", lo, n, allow_inf=True)
+    hi = _vector("hi", hi, n, allow_inf=True)
+    if np.any(weights <= 0.0):
+        j = int(np.flatnonzero(weights <= 0.0)[0])
+        raise InputError(f"load_sharing(weights[{j}])", "a weight > 0", repr(float(weights[j])))
+    wrong = (lo > hi) | (lo == np.inf) | (hi == -np.inf)
+    if np.any(wrong):
+        j = int(np.flatnonzero(wrong)[0])
+        raise InputError(f"load_sharing(lo[{j}], hi[{j}])", "lo <= hi, lo < inf, hi > -inf", f"{lo[j]}, {hi[j]}")
+    reserve_weight = float(reserve_weight)
+    if not (np.isfinite(reserve_weight) and reserve_weight > 0.0):
+        raise InputError("load_sharing(reserve_weight)", "a finite weight > 0", repr(reserve_weight))
+    lam = np.zeros(N_DOF) if lam0 is None else _vector("lam0", lam0, N_DOF).copy()
+    forces = np.empty(n)
+    reserves = np.empty(N_DOF)
+    status, iterations = solve_load_sharing(B, D, weights, lo, hi, reserve_weight, lam, forces, reserves)
+    return LoadSharingResult(forces, reserves, int(status), int(iterations), lam)
