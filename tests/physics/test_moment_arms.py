@@ -9,8 +9,6 @@ switching on), and where the source's radius safeguard is active (the obstacle t
 so virtual work does not apply).
 """
 
-import math
-
 import numpy as np
 import pytest
 
@@ -20,6 +18,7 @@ from glenosim.geometry.paths import evaluate, moment_arm_matrix
 from glenosim.kinematics.girdle import kinematics_arrays, shoulder_pose
 from glenosim.kinematics.rotations import (
     coordinates_from_rotation,
+    humerus_rotation,
     partial_angular_velocities,
     rot_x,
     rot_y,
@@ -104,8 +103,6 @@ def test_moment_arms_are_minus_length_gradient(model):
 
 def test_generalized_moment_arms_are_minus_dL_dq(model):
     """B = E^T W equals -dL/dq with the girdle held still (the humerus rotated through q alone)."""
-    from glenosim.kinematics.rotations import humerus_rotation
-
     arrays = model.arrays
     h = 1e-6
     n_checked = 0
@@ -126,4 +123,3 @@ def test_generalized_moment_arms_are_minus_dL_dq(model):
             np.testing.assert_allclose(B[k, ok], -dLdq[ok], atol=TOLERANCE)
             n_checked += ok.sum()
     assert n_checked > 0.8 * 3 * len(PLANES) * len(ELEVATIONS) * len(AXIALS) * model.n_muscles
-    assert math.isfinite(n_checked)

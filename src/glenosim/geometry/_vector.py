@@ -1,4 +1,5 @@
-"""3-vectors as tuples of floats for the wrapping kernels: no allocation, same code compiled or in plain Python."""
+"""3-vectors as tuples of floats for the wrapping kernels (no allocation, same code compiled or in plain Python),
+and the straight-line kernel result."""
 
 import math
 
@@ -88,10 +89,10 @@ def all_finite(a):
 
 
 @njit(cache=True)
-def mat_vec(R, a):
-    """``R @ a`` for a 3 x 3 array ``R`` and a tuple ``a``."""
-    return (
-        R[0, 0] * a[0] + R[0, 1] * a[1] + R[0, 2] * a[2],
-        R[1, 0] * a[0] + R[1, 1] * a[1] + R[1, 2] * a[2],
-        R[2, 0] * a[0] + R[2, 1] * a[1] + R[2, 2] * a[2],
-    )
+def straight_result(status, p, s):
+    """The straight line p -> s as a wrapping-kernel result ``(status, length, q, t, tq, tt)``: contact points at
+    the ends, both tangents along the line (zero if p = s)."""
+    line = sub(s, p)
+    length = norm(line)
+    tangent = scale(1.0 / length, line) if length > 0.0 else (0.0, 0.0, 0.0)
+    return status, length, p, s, tangent, tangent

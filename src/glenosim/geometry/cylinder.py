@@ -18,10 +18,10 @@ from ._vector import (
     all_finite,
     combine,
     cross,
-    distance,
     dot,
     norm,
     scale,
+    straight_result,
     sub,
     to_array,
     unit_or_zero,
@@ -44,11 +44,11 @@ def cylinder_core(p, s, z, R):
     sp = combine(1.0, s, -sz, z)
     rho = norm(pp)
     sig = norm(sp)
-    straight = distance(p, s)
-    line = unit_or_zero(sub(s, p))
     if rho <= POINT_TOLERANCE or sig <= POINT_TOLERANCE:
-        return st.END_POINT_ON_AXIS, straight, p, s, line, line
+        return straight_result(st.END_POINT_ON_AXIS, p, s)
     r = abs(R)
+    if r == 0.0:
+        return straight_result(st.NO_WRAP, p, s)
     reduced = False
     if min(rho, sig) < r:
         r = min(rho, sig)
@@ -56,13 +56,16 @@ def cylinder_core(p, s, z, R):
     sgn = 1.0 if R >= 0.0 else -1.0
     a = math.sqrt(max(rho * rho - r * r, 0.0))  # in-plane tangent lengths
     c = math.sqrt(max(sig * sig - r * r, 0.0))
-    # angle from p to s in the prescribed sense, in [0, 2 pi)
-    gamma = math.atan2(sgn * dot(z, cross(pp, sp)), dot(pp, sp))
-    if gamma < 0.0:
-        gamma += 2.0 * math.pi
-    phi = gamma - math.atan2(a, r) - math.atan2(c, r)
-    if phi < 0.0 or phi > math.pi:
-        return (st.NO_WRAP_RADIUS_REDUCED if reduced else st.NO_WRAP), straight, p, s, line, line
+    # Arc Q -> T in the prescribed sense: phi = gamma - alpha_p - alpha_s, gamma the angle p -> s in that sense,
+    # alpha = atan2(tangent length, r).  One atan2 of the product of the three unit complex numbers gives phi
+    # modulo 2 pi in (-pi, pi]; phi in [0, pi] (a wrap) is exactly a non-negative result.
+    d = dot(pp, sp)
+    x = sgn * dot(z, cross(pp, sp))
+    A = r * r - a * c
+    B = r * (a + c)
+    phi = math.atan2(x * A - d * B, d * A + x * B)
+    if phi < 0.0:
+        return straight_result(st.NO_WRAP_RADIUS_REDUCED if reduced else st.NO_WRAP, p, s)
     q_plane = combine(r * r / (rho * rho), pp, sgn * r * a / (rho * rho), cross(z, pp))
     t_plane = combine(r * r / (sig * sig), sp, -sgn * r * c / (sig * sig), cross(z, sp))
     unrolled = a + r * phi + c
@@ -77,7 +80,7 @@ def cylinder_core(p, s, z, R):
     q = add(q_plane, scale(qz, z))
     t = add(t_plane, scale(tz, z))
     # The unrolled path is one straight line: tangent = (unrolled length along the turning direction, rise).
-    k = sgn * unrolled / r if r > 0.0 else 0.0
+    k = sgn * unrolled / r
     tq = unit_or_zero(combine(k, cross(z, q_plane), rise, z))
     tt = unit_or_zero(combine(k, cross(z, t_plane), rise, z))
     return (st.WRAPPED_RADIUS_REDUCED if reduced else st.WRAPPED), length, q, t, tq, tt
@@ -95,12 +98,11 @@ def unit_axis(z):
 @njit(cache=True)
 def cylinder_absolute(P, S, C, z, R):
     """:func:`cylinder_core` on absolute points (tuples, one frame); ``z`` need not be unit."""
-    line = unit_or_zero(sub(S, P))
     if not (all_finite(P) and all_finite(S) and all_finite(C) and math.isfinite(R)):
-        return st.NON_FINITE_INPUT, distance(P, S), P, S, line, line
+        return straight_result(st.NON_FINITE_INPUT, P, S)
     ok, zu = unit_axis(z)
     if not ok:
-        return (st.NON_FINITE_INPUT if not all_finite(z) else st.ZERO_AXIS), distance(P, S), P, S, line, line
+        return straight_result(st.NON_FINITE_INPUT if not all_finite(z) else st.ZERO_AXIS, P, S)
     status, length, q, t, tq, tt = cylinder_core(sub(P, C), sub(S, C), zu, R)
     return status, length, add(q, C), add(t, C), tq, tt
 

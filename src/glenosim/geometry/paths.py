@@ -14,14 +14,13 @@ first humerus-fixed point and n_f the unit vector from x_f toward the preceding 
 for a rotation theta of the humerus about GH as long as no wrap switches on or off and no radius is reduced.
 """
 
-import math
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from . import status as st
-from ._vector import POINT_TOLERANCE, cross, distance, mat_vec, scale, store, sub, unit_or_zero, vec
+from ._vector import POINT_TOLERANCE, add, cross, distance, norm, scale, sub
 from .arrays import (
     HUMERUS,
     OBSTACLE_CYLINDER,
@@ -40,54 +39,60 @@ from .double_cylinder import double_cylinder_absolute
 from .sphere import sphere_absolute
 from .stub import stub_absolute
 
-# At most: origin, via A, two contact points on each of two obstacle parts, via B, insertion.
-MAX_PATH_POINTS = 8
+ZERO = (0.0, 0.0, 0.0)
 
 
 @njit(cache=True)
-def _body_point(body_R, body_origin, body, local):
-    """Thorax-frame position of the body-fixed point ``local`` (float64[3] in the body frame)."""
-    x = mat_vec(body_R[body], vec(local))
+def _body_vector(body_R, body, local, j, k):
+    """``body_R[body] @ local[j, k]``: a body-frame vector of muscle j, part k, in the thorax frame."""
+    x, y, z = local[j, k, 0], local[j, k, 1], local[j, k, 2]
+    return (
+        body_R[body, 0, 0] * x + body_R[body, 0, 1] * y + body_R[body, 0, 2] * z,
+        body_R[body, 1, 0] * x + body_R[body, 1, 1] * y + body_R[body, 1, 2] * z,
+        body_R[body, 2, 0] * x + body_R[body, 2, 1] * y + body_R[body, 2, 2] * z,
+    )
+
+
+@njit(cache=True)
+def _body_point(body_R, body_origin, body, local, j, k):
+    """Thorax-frame position of the body-fixed point ``local[j, k]`` (m, in the frame of ``body``)."""
+    x = _body_vector(body_R, body, local, j, k)
     return (x[0] + body_origin[body, 0], x[1] + body_origin[body, 1], x[2] + body_origin[body, 2])
 
 
 @njit(cache=True)
-def _push(points, bodies, tangents, is_contact, k, x, body, tangent, contact):
-    store(points[k], x)
-    bodies[k] = body
-    store(tangents[k], tangent)
-    is_contact[k] = contact
-    return k + 1
-
-
-@njit(cache=True)
-def _segment_direction(points, tangents, is_contact, i):
-    """Unit direction of travel along the straight piece from path point i to i + 1 (zero if both coincide)."""
-    d = sub(vec(points[i + 1]), vec(points[i]))
-    n = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+def _segment_direction(xa, contact_a, tangent_a, xb, contact_b, tangent_b):
+    """Unit direction of travel along the straight piece from path point a to the next point b; where the two
+    coincide (a contact point on an end point, as the radius safeguard makes it), the path tangent there."""
+    d = sub(xb, xa)
+    n = norm(d)
     if n > POINT_TOLERANCE:
         return scale(1.0 / n, d)
-    if is_contact[i + 1]:
-        return vec(tangents[i + 1])
-    if is_contact[i]:
-        return vec(tangents[i])
-    return (0.0, 0.0, 0.0)
+    if contact_b:
+        return tangent_b
+    if contact_a:
+        return tangent_a
+    return ZERO
 
 
 @njit(cache=True)
-def _tangent_in(points, tangents, is_contact, i):
-    """Unit direction of travel arriving at path point i (i >= 1)."""
-    if is_contact[i]:
-        return vec(tangents[i])
-    return _segment_direction(points, tangents, is_contact, i - 1)
+def _link(state, x, body, contact, tangent, gh):
+    """Moment-arm bookkeeping for the next path point ``x`` (thorax frame) on ``body``.
 
-
-@njit(cache=True)
-def _tangent_out(points, tangents, is_contact, i):
-    """Unit direction of travel leaving path point i (i < last)."""
-    if is_contact[i]:
-        return vec(tangents[i])
-    return _segment_direction(points, tangents, is_contact, i)
+    ``state``: the previous point (position, body, contact flag, path tangent), the moment arm summed so far, and
+    whether the first humerus-fixed point was met, with that point and its pull direction, and the pull direction
+    at the previous point.  ``contact`` marks a contact point on an obstacle, whose path ``tangent`` is known.
+    """
+    px, pbody, pcontact, ptangent, m, found, first_x, first_n, _ = state
+    seg = _segment_direction(px, pcontact, ptangent, x, contact, tangent)
+    pull = scale(-1.0, tangent if contact else seg)  # toward the preceding path point
+    if body == HUMERUS and pbody != HUMERUS:
+        m = add(m, cross(sub(x, gh), pull))
+        if not found:
+            found, first_x, first_n = True, x, pull
+    if pbody == HUMERUS and body != HUMERUS:
+        m = add(m, cross(sub(px, gh), ptangent if pcontact else seg))
+    return x, body, contact, tangent, m, found, first_x, first_n, pull
 
 
 @njit(cache=True)
@@ -101,28 +106,24 @@ def muscle_geometry(body_R, body_origin, arrays, length, arm, point, direction, 
     ``direction`` (n, 3) unit vector n_f from x_f toward the preceding path point; ``arm`` (n, 3) GH moment-arm
     vector per newton of tension, m, about GH = ``body_origin[HUMERUS]``; ``status`` (n,) the obstacle's
     :mod:`~glenosim.geometry.status` code (``NO_WRAP`` without obstacle).  All vectors in the thorax frame.
+    No allocation.
     """
-    n_muscles = arrays.obstacle_type.shape[0]
-    points = np.empty((MAX_PATH_POINTS, 3))
-    tangents = np.empty((MAX_PATH_POINTS, 3))
-    bodies = np.empty(MAX_PATH_POINTS, np.int64)
-    is_contact = np.empty(MAX_PATH_POINTS, np.bool_)
-    gh = vec(body_origin[HUMERUS])
-    zero = (0.0, 0.0, 0.0)
-    for j in range(n_muscles):
-        pb = arrays.point_body[j]
-        origin = _body_point(body_R, body_origin, pb[POINT_ORIGIN], arrays.point_local[j, POINT_ORIGIN])
-        insertion = _body_point(body_R, body_origin, pb[POINT_INSERTION], arrays.point_local[j, POINT_INSERTION])
-        k = _push(points, bodies, tangents, is_contact, 0, origin, pb[POINT_ORIGIN], zero, False)
+    gh = (body_origin[HUMERUS, 0], body_origin[HUMERUS, 1], body_origin[HUMERUS, 2])
+    pb = arrays.point_body
+    local = arrays.point_local
+    for j in range(arrays.obstacle_type.shape[0]):
+        origin = _body_point(body_R, body_origin, pb[j, POINT_ORIGIN], local, j, POINT_ORIGIN)
+        insertion = _body_point(body_R, body_origin, pb[j, POINT_INSERTION], local, j, POINT_INSERTION)
+        state = (origin, pb[j, POINT_ORIGIN], False, ZERO, ZERO, False, origin, ZERO, ZERO)
         total = 0.0
         P = origin
-        if pb[POINT_VIA_A] >= 0:
-            P = _body_point(body_R, body_origin, pb[POINT_VIA_A], arrays.point_local[j, POINT_VIA_A])
+        if pb[j, POINT_VIA_A] >= 0:
+            P = _body_point(body_R, body_origin, pb[j, POINT_VIA_A], local, j, POINT_VIA_A)
             total += distance(origin, P)
-            k = _push(points, bodies, tangents, is_contact, k, P, pb[POINT_VIA_A], zero, False)
+            state = _link(state, P, pb[j, POINT_VIA_A], False, ZERO, gh)
         S = insertion
-        if pb[POINT_VIA_B] >= 0:
-            S = _body_point(body_R, body_origin, pb[POINT_VIA_B], arrays.point_local[j, POINT_VIA_B])
+        if pb[j, POINT_VIA_B] >= 0:
+            S = _body_point(body_R, body_origin, pb[j, POINT_VIA_B], local, j, POINT_VIA_B)
             total += distance(S, insertion)
         kind = arrays.obstacle_type[j]
         b0 = arrays.obstacle_body[j, 0]
@@ -131,23 +132,23 @@ def muscle_geometry(body_R, body_origin, arrays, length, arm, point, direction, 
             total += distance(P, S)
         elif kind == OBSTACLE_DOUBLE_CYLINDER:
             b1 = arrays.obstacle_body[j, 1]
-            C1 = _body_point(body_R, body_origin, b0, arrays.obstacle_centre[j, 0])
-            z1 = mat_vec(body_R[b0], vec(arrays.obstacle_axis[j, 0]))
-            C2 = _body_point(body_R, body_origin, b1, arrays.obstacle_centre[j, 1])
-            z2 = mat_vec(body_R[b1], vec(arrays.obstacle_axis[j, 1]))
-            code, wrap_length, contacts, contact_tangents, active1, active2 = double_cylinder_absolute(
+            C1 = _body_point(body_R, body_origin, b0, arrays.obstacle_centre, j, 0)
+            z1 = _body_vector(body_R, b0, arrays.obstacle_axis, j, 0)
+            C2 = _body_point(body_R, body_origin, b1, arrays.obstacle_centre, j, 1)
+            z2 = _body_vector(body_R, b1, arrays.obstacle_axis, j, 1)
+            code, wrap_length, contacts, tangents, active1, active2 = double_cylinder_absolute(
                 P, S, C1, z1, arrays.obstacle_radius[j, 0], C2, z2, arrays.obstacle_radius[j, 1]
             )
             total += wrap_length
             if active1:
-                k = _push(points, bodies, tangents, is_contact, k, contacts[0], b0, contact_tangents[0], True)
-                k = _push(points, bodies, tangents, is_contact, k, contacts[1], b0, contact_tangents[1], True)
+                state = _link(state, contacts[0], b0, True, tangents[0], gh)
+                state = _link(state, contacts[1], b0, True, tangents[1], gh)
             if active2:
-                k = _push(points, bodies, tangents, is_contact, k, contacts[2], b1, contact_tangents[2], True)
-                k = _push(points, bodies, tangents, is_contact, k, contacts[3], b1, contact_tangents[3], True)
+                state = _link(state, contacts[2], b1, True, tangents[2], gh)
+                state = _link(state, contacts[3], b1, True, tangents[3], gh)
         else:
-            C = _body_point(body_R, body_origin, b0, arrays.obstacle_centre[j, 0])
-            z = mat_vec(body_R[b0], vec(arrays.obstacle_axis[j, 0]))
+            C = _body_point(body_R, body_origin, b0, arrays.obstacle_centre, j, 0)
+            z = _body_vector(body_R, b0, arrays.obstacle_axis, j, 0)
             R = arrays.obstacle_radius[j, 0]
             if kind == OBSTACLE_CYLINDER:
                 code, wrap_length, q, t, tq, tt = cylinder_absolute(P, S, C, z, R)
@@ -159,40 +160,20 @@ def muscle_geometry(body_R, body_origin, arrays, length, arm, point, direction, 
                 raise ValueError("unknown obstacle type code")
             total += wrap_length
             if st.is_wrapped(code):
-                k = _push(points, bodies, tangents, is_contact, k, q, b0, tq, True)
-                k = _push(points, bodies, tangents, is_contact, k, t, b0, tt, True)
-        if pb[POINT_VIA_B] >= 0:
-            k = _push(points, bodies, tangents, is_contact, k, S, pb[POINT_VIA_B], zero, False)
-        k = _push(points, bodies, tangents, is_contact, k, insertion, pb[POINT_INSERTION], zero, False)
+                state = _link(state, q, b0, True, tq, gh)
+                state = _link(state, t, b0, True, tt, gh)
+        if pb[j, POINT_VIA_B] >= 0:
+            state = _link(state, S, pb[j, POINT_VIA_B], False, ZERO, gh)
+        state = _link(state, insertion, pb[j, POINT_INSERTION], False, ZERO, gh)
         length[j] = total
         status[j] = code
-        # Moment arm: sum over the ends of every humerus-fixed run of path points.
-        m0 = m1 = m2 = 0.0
-        first = -1
-        for i in range(1, k):
-            on_humerus = bodies[i] == HUMERUS
-            if on_humerus and bodies[i - 1] != HUMERUS:
-                n_pull = scale(-1.0, _tangent_in(points, tangents, is_contact, i))
-                if first < 0:
-                    first = i
-                    store(point[j], vec(points[i]))
-                    store(direction[j], n_pull)
-                m = cross(sub(vec(points[i]), gh), n_pull)
-                m0 += m[0]
-                m1 += m[1]
-                m2 += m[2]
-            if not on_humerus and bodies[i - 1] == HUMERUS:
-                n_pull = _tangent_out(points, tangents, is_contact, i - 1)
-                m = cross(sub(vec(points[i - 1]), gh), n_pull)
-                m0 += m[0]
-                m1 += m[1]
-                m2 += m[2]
-        if first < 0:
-            store(point[j], insertion)
-            store(direction[j], scale(-1.0, _tangent_in(points, tangents, is_contact, k - 1)))
-        arm[j, 0] = m0
-        arm[j, 1] = m1
-        arm[j, 2] = m2
+        m, found, first_x, first_n, last_pull = state[4], state[5], state[6], state[7], state[8]
+        x_f = first_x if found else insertion
+        n_f = first_n if found else last_pull
+        for i in range(3):
+            arm[j, i] = m[i]
+            point[j, i] = x_f[i]
+            direction[j, i] = n_f[i]
 
 
 class MuscleGeometry(NamedTuple):

@@ -16,10 +16,10 @@ from ._vector import (
     all_finite,
     combine,
     cross,
-    distance,
     dot,
     norm,
     scale,
+    straight_result,
     sub,
     to_array,
     unit_or_zero,
@@ -41,11 +41,11 @@ def sphere_core(p, s, R):
     """
     rho = norm(p)
     sig = norm(s)
-    straight = distance(p, s)
-    line = unit_or_zero(sub(s, p))
     if rho <= POINT_TOLERANCE or sig <= POINT_TOLERANCE:
-        return st.END_POINT_ON_AXIS, straight, p, s, line, line
+        return straight_result(st.END_POINT_ON_AXIS, p, s)
     r = abs(R)
+    if r == 0.0:
+        return straight_result(st.NO_WRAP, p, s)
     reduced = False
     if min(rho, sig) < r:
         r = min(rho, sig)
@@ -54,12 +54,15 @@ def sphere_core(p, s, R):
     c = math.sqrt(max(sig * sig - r * r, 0.0))
     normal = cross(p, s)
     n_len = norm(normal)
-    gamma = math.atan2(n_len, dot(p, s))
-    phi = gamma - math.atan2(a, r) - math.atan2(c, r)
+    # arc Q -> T: phi = gamma - alpha_p - alpha_s in (-pi, pi), by one atan2 as in cylinder_core
+    d = dot(p, s)
+    A = r * r - a * c
+    B = r * (a + c)
+    phi = math.atan2(n_len * A - d * B, d * A + n_len * B)
     if phi < 0.0:
-        return (st.NO_WRAP_RADIUS_REDUCED if reduced else st.NO_WRAP), straight, p, s, line, line
+        return straight_result(st.NO_WRAP_RADIUS_REDUCED if reduced else st.NO_WRAP, p, s)
     if n_len <= COLLINEAR_SINE * rho * sig:
-        return st.COLLINEAR, straight, p, s, line, line
+        return straight_result(st.COLLINEAR, p, s)
     nh = scale(1.0 / n_len, normal)
     q = combine(r * r / (rho * rho), p, r * a / (rho * rho), cross(nh, p))
     t = combine(r * r / (sig * sig), s, -r * c / (sig * sig), cross(nh, s))
@@ -73,8 +76,7 @@ def sphere_core(p, s, R):
 def sphere_absolute(P, S, C, R):
     """:func:`sphere_core` on absolute points (tuples, one frame)."""
     if not (all_finite(P) and all_finite(S) and all_finite(C) and math.isfinite(R)):
-        line = unit_or_zero(sub(S, P))
-        return st.NON_FINITE_INPUT, distance(P, S), P, S, line, line
+        return straight_result(st.NON_FINITE_INPUT, P, S)
     status, length, q, t, tq, tt = sphere_core(sub(P, C), sub(S, C), R)
     return status, length, add(q, C), add(t, C), tq, tt
 

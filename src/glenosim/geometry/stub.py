@@ -27,10 +27,10 @@ from ._vector import (
     all_finite,
     combine,
     cross,
-    distance,
     dot,
     norm,
     scale,
+    straight_result,
     sub,
     to_array,
     unit_or_zero,
@@ -110,10 +110,8 @@ def junction_core(l, h, z, r, sgn):
     hp = combine(1.0, h, -hz, z)
     rho = norm(lp)
     sig = norm(hp)
-    straight = distance(l, h)
-    line = unit_or_zero(sub(h, l))
     if sig <= POINT_TOLERANCE:
-        return st.NO_JUNCTION, straight, l, h, line, line
+        return straight_result(st.NO_JUNCTION, l, h)
     e1 = scale(1.0 / rho, lp)
     e2 = cross(z, e1)
     a = math.sqrt(max(rho * rho - r * r, 0.0))
@@ -134,7 +132,7 @@ def junction_core(l, h, z, r, sgn):
         if g_lo < 0.0 <= g_hi:
             converged, u = _bracketed_root(lo, hi, a, r, lz, hz, sig, u_h)
             if not converged:
-                return st.NOT_CONVERGED, straight, l, h, line, line
+                return straight_result(st.NOT_CONVERGED, l, h)
             A = a + r * u
             _, phi_sphere = _sphere_arc(sgn * (alpha_l + u), e1, e2, r, h)
             length = math.sqrt(A * A + lz * lz) + r * phi_sphere + c
@@ -144,7 +142,7 @@ def junction_core(l, h, z, r, sgn):
         lo = hi
         g_lo = g_hi
     if best_u < 0.0:
-        return st.NO_JUNCTION, straight, l, h, line, line
+        return straight_result(st.NO_JUNCTION, l, h)
     u = best_u
     A = a + r * u
     theta_q = sgn * alpha_l
@@ -203,9 +201,8 @@ def stub_core(p, s, z, R):
     sig = norm(combine(1.0, h, -hz, z))
     d_l = norm(l) if lz > 0.0 else norm(combine(1.0, l, -lz, z))
     d_h = norm(h) if hz > 0.0 else sig
-    line = unit_or_zero(sub(s, p))
     if d_l <= POINT_TOLERANCE or d_h <= POINT_TOLERANCE:
-        return st.END_POINT_ON_AXIS, distance(p, s), p, s, line, line
+        return straight_result(st.END_POINT_ON_AXIS, p, s)
     r = abs(R)
     reduced = False
     if min(d_l, d_h) < r:
@@ -223,9 +220,9 @@ def stub_core(p, s, z, R):
             if st.is_wrapped(status):
                 opposite = True
     if status < 0:
-        return status, distance(p, s), p, s, line, line
+        return straight_result(status, p, s)
     if not st.is_wrapped(status):
-        return (st.NO_WRAP_RADIUS_REDUCED if reduced else st.NO_WRAP), distance(p, s), p, s, line, line
+        return straight_result(st.NO_WRAP_RADIUS_REDUCED if reduced else st.NO_WRAP, p, s)
     if reduced:
         status = st.WRAPPED_RADIUS_REDUCED
     elif opposite:
@@ -240,12 +237,11 @@ def stub_core(p, s, z, R):
 @njit(cache=True)
 def stub_absolute(P, S, C, z, R):
     """:func:`stub_core` on absolute points (tuples, one frame); ``z`` need not be unit."""
-    line = unit_or_zero(sub(S, P))
     if not (all_finite(P) and all_finite(S) and all_finite(C) and math.isfinite(R)):
-        return st.NON_FINITE_INPUT, distance(P, S), P, S, line, line
+        return straight_result(st.NON_FINITE_INPUT, P, S)
     ok, zu = unit_axis(z)
     if not ok:
-        return (st.NON_FINITE_INPUT if not all_finite(z) else st.ZERO_AXIS), distance(P, S), P, S, line, line
+        return straight_result(st.NON_FINITE_INPUT if not all_finite(z) else st.ZERO_AXIS, P, S)
     status, length, q, t, tq, tt = stub_core(sub(P, C), sub(S, C), zu, R)
     return status, length, add(q, C), add(t, C), tq, tt
 
