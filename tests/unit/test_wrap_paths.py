@@ -97,7 +97,7 @@ def test_rope_over_a_pulley_has_the_radius_as_moment_arm(pulley_on):
     r, D = 0.02, 2.0
     x = np.array([1.0, 0.0, 0.0])
     origin = GH + D * np.array([0.0, 1.0, 0.0])  # thorax, at angle 0 about +x
-    for theta in np.linspace(-0.9, 0.4, 7):
+    for theta in np.linspace(-0.9, 1.5, 9):  # arcs from 40 to 177 deg
         # insertion on the humerus, at angle 270 deg + theta counter-clockwise about +x
         Rh = rot_x(theta)
         insertion_local = humerus_local(GH + D * np.array([0.0, 0.0, -1.0]))

@@ -1,1 +1,8 @@
-"""glenosim.geometry."""
+"""glenosim.geometry: muscle paths over obstacle sets (Garner & Pandy 2000, as in the EPFL shoulder code).
+
+One module per obstacle, each with a compiled kernel returning a status code (:mod:`.status`) and the contact
+points: :func:`.sphere.wrap_sphere`, :func:`.cylinder.wrap_cylinder`, :func:`.stub.wrap_stub`,
+:func:`.double_cylinder.wrap_double_cylinder`.  :func:`.paths.muscle_geometry` turns a pose into path lengths,
+lines of action and GH moment arms for all muscles of a :class:`.arrays.MuscleArrays`; :func:`.paths.evaluate`
+is its allocating convenience and :func:`.paths.moment_arm_matrix` gives B = E^T W.
+"""

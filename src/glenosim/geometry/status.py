@@ -33,7 +33,7 @@ STATUS_TEXT = {
     WRAPPED_OPPOSITE_SENSE: "stub: wrapped against the sign of R, no path in the prescribed sense exists",
     END_POINT_ON_AXIS: "an end point is on the obstacle axis (sphere: at the centre): no tangent exists",
     COLLINEAR: "sphere: end points and centre collinear, the wrapping plane is undefined",
-    NOT_CONVERGED: "double cylinder: fixed-point iteration did not converge (or its active flags alternate)",
+    NOT_CONVERGED: "iteration did not converge (double cylinder: or its active flags alternate)",
     NO_JUNCTION: "stub: no smooth cylinder-to-sphere junction point found",
     ZERO_AXIS: "obstacle axis has zero length",
     NON_FINITE_INPUT: "an input is NaN or infinite",

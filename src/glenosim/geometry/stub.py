@@ -9,11 +9,15 @@ is accepted if it does not wrap or its contact points stay at z <= 0; else the s
 or its contact points stay at z > 0; else the path runs as a helix on the cylinder up to a point W on the
 junction circle and on from W along a great circle of the sphere.
 
-W is where the path has no kink.  This kernel finds it as the root of dL/du (u: helix arc angle from the
-cylinder contact point), which is the source's kink equation, by Newton's method kept inside a sign-change
-bracket (so it cannot diverge), instead of the source's unguarded Newton solve with a retry in the opposite
-turning sense.  Radius safeguard as in the source: |R| is reduced to the smallest distance of an end point from
-the axis, using the 3-D distance from C for a point on the sphere side.
+W is where the path has no kink: a root of dL/du (u: helix arc angle past the cylinder contact point), which is
+the source's kink equation.  This kernel scans dL/du over the admissible range, solves every rise through zero by
+Newton's method kept inside its sign-change bracket (so it cannot diverge) and keeps the shortest such path, where
+the source runs one unguarded Newton solve.  When no path exists in the prescribed turning sense (the straight
+line crosses the stub near the junction on the forbidden side), the source solves again in the opposite sense;
+so does this kernel (a cylinder wrap with both contacts at z <= 0, else a junction path) and flags the result
+``WRAPPED_OPPOSITE_SENSE``.  Radius safeguard as in the source: |R| is reduced to the smallest distance of an end
+point from the axis, the 3-D distance from C for a point on the sphere side (``WRAPPED_RADIUS_REDUCED`` then takes
+precedence over ``WRAPPED_OPPOSITE_SENSE``).
 """
 
 import math
