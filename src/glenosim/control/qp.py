@@ -23,8 +23,9 @@ is ``H = sum_{free j} b_j b_j^T / (2 w_j)`` (a muscle is free when ``lo <= b_j .
 (Qi & Sun 1993, Math Program 58:353).  Each step goes to the exact maximum of ``g`` along the Newton direction,
 found by walking the breakpoints of the piecewise-linear directional derivative, so ``g`` increases
 monotonically and the method converges from any start.  At the correct active set one Newton step is exact,
-so a handful of iterations suffices.  Warm starts pass the previous ``lam``; a zero ``lam`` is a cold start
-whose first step treats every muscle as free (the weighted least-norm solution).
+so a handful of iterations suffices.  Warm starts pass the previous ``lam`` (one with a lower dual value
+than ``lam = 0`` is dropped); a zero ``lam`` is a cold start whose first step treats every muscle as free
+(the weighted least-norm solution).
 
 Infeasibility and reserves.  When no ``F`` in the box gives ``B F = D`` (too much load, or a direction no
 muscle can actuate) reserve torques ``r`` (3, N m, same coordinates as ``D``) with cost
@@ -32,21 +33,23 @@ muscle can actuate) reserve torques ``r`` (3, N m, same coordinates as ``D``) wi
 reserve-augmented QP is always feasible and its dual (``H + I/(2 reserve_weight)``) strongly concave.  The
 kernel works in two phases:
 
-1. the hard QP, Newton regularized by ``I/(2 reserve_weight)``.  If it converges the answer is the hard QP's
-   own solution and the reserves are exactly zero (``QP_OK``).  Infeasibility is *proven* when the current
-   ``u = lam/|lam|`` separates ``D`` from the set of reachable generalized forces, ``u . D > max_box u . B F``
-   (Farkas); this is what the iterates do on an infeasible problem, since ``g`` grows without bound along
-   such a ``u``.
+1. the hard QP, its Jacobian regularized by a tiny multiple of the identity (:data:`HARD_SHIFT_RTOL`).  If
+   it converges the answer is the hard QP's own solution and the reserves are exactly zero (``QP_OK``).
+   Infeasibility is *proven* when the current ``u = lam/|lam|`` separates ``D`` from the set of reachable
+   generalized forces, ``u . D > max_box u . B F`` (Farkas); the iterates find such a ``u`` on an infeasible
+   problem because ``g`` grows without bound along it.
 2. otherwise the reserve-augmented QP is solved and returned (``QP_RESERVES_USED`` when proven infeasible,
-   ``QP_RESERVES_FALLBACK`` when phase 1 ran out of iterations without a proof, e.g. ``D`` on the edge of the
-   reachable set).  The reserves returned are ``D - B F``, so ``B F + r = D`` holds to round-off.
+   ``QP_RESERVES_FALLBACK`` when phase 1 ran out of iterations without a proof: ``D`` at the edge of the
+   reachable set, or infinite bounds, whose reachable set has no finite support to separate from).  The
+   reserves returned are ``D - B F``, so ``B F + r = D`` holds to round-off.
 
 So a feasible problem never has its muscle forces perturbed by the reserve weight, and an infeasible one gets
 the exact solution of the reserve-augmented QP.  The weight only sets how the excess is shared in the
-infeasible case: the default :data:`DEFAULT_RESERVE_WEIGHT` is for stress-squared muscle weights, where a
-muscle producing 1 N m through a 1-5 cm arm costs at most about 5e10 per (N m)**2; with other muscle weights
-scale it accordingly (keep ``1/(2 reserve_weight)`` above about 1e-14 of ``trace(B W^-1 B^T)/2`` so the dual
-Hessian stays well conditioned).
+infeasible case.  The default :data:`DEFAULT_RESERVE_WEIGHT` is for stress-squared muscle weights, where a
+muscle producing 1 N m through a 1-5 cm arm costs at most about 5e10 per (N m)**2, so reserves cost 2e5 times
+more than the dearest muscle and muscles carry all they can.  With other muscle weights scale it accordingly.
+The reserve phase is tested up to ``1/(2 reserve_weight)`` about 1e-13 of ``trace(B W^-1 B^T)/2``; at such
+conditioning it may stop at its round-off floor (:data:`STALL_RTOL`).
 
 Multipliers ``lam`` (3, cost units per N m) satisfy ``2 w_j F_j - b_j . lam = mu_j`` with ``mu_j >= 0`` only
 where ``F_j = lo_j`` and ``mu_j <= 0`` only where ``F_j = hi_j``; with reserves also ``lam = 2 reserve_weight r``.
