@@ -78,6 +78,8 @@ def sphere_absolute(P, S, C, R):
     if not (all_finite(P) and all_finite(S) and all_finite(C) and math.isfinite(R)):
         return straight_result(st.NON_FINITE_INPUT, P, S)
     status, length, q, t, tq, tt = sphere_core(sub(P, C), sub(S, C), R)
+    if not st.is_wrapped(status):
+        return straight_result(status, P, S)  # exactly P and S, not P - C + C
     return status, length, add(q, C), add(t, C), tq, tt
 
 

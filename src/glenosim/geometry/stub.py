@@ -247,6 +247,8 @@ def stub_absolute(P, S, C, z, R):
     if not ok:
         return straight_result(st.NON_FINITE_INPUT if not all_finite(z) else st.ZERO_AXIS, P, S)
     status, length, q, t, tq, tt = stub_core(sub(P, C), sub(S, C), zu, R)
+    if not st.is_wrapped(status):
+        return straight_result(status, P, S)  # exactly P and S, not P - C + C
     return status, length, add(q, C), add(t, C), tq, tt
 
 
