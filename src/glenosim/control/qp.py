@@ -101,7 +101,7 @@ PIVOT_FLOOR_RTOL = 1.0e-15
 HARD_SHIFT_RTOL = 1.0e-12
 """Phase 1 adds ``min(1/(2 reserve_weight), HARD_SHIFT_RTOL * trace(B W^-1 B^T)/2)`` to the Jacobian's diagonal."""
 REBASE_RATIO = 1.0e-6
-"""``lam`` is held as ``base + mu``; ``mu`` is folded into ``base`` after a step unless ``|mu| <= REBASE_RATIO |base|``."""
+"""``lam`` is held as ``base + mu``; a step's ``mu`` is folded into ``base`` unless ``|mu| <= REBASE_RATIO |base|``."""
 
 _CONVERGED = 0
 _PROVEN_INFEASIBLE = 1
@@ -358,8 +358,10 @@ def solve_load_sharing(B, D, weights, lo, hi, reserve_weight, lam, F_out, reserv
         trace += (B[0, j] * B[0, j] + B[1, j] * B[1, j] + B[2, j] * B[2, j]) * (0.5 / weights[j])
     shift = min(rho, HARD_SHIFT_RTOL * trace) if trace > 0.0 else rho
     zero = (0.0, 0.0, 0.0)
-    if _dual_increment(B, D, weights, lo, hi, (lam[0], lam[1], lam[2]), zero, -lam[0], -lam[1], -lam[2], 1.0, 0.0) > 0.0:
-        lam[:] = 0.0
+    start = (lam[0], lam[1], lam[2])
+    if start != zero:
+        if _dual_increment(B, D, weights, lo, hi, start, zero, -start[0], -start[1], -start[2], 1.0, 0.0) > 0.0:
+            lam[:] = 0.0
     warm = (lam[0], lam[1], lam[2])
     outcome, iters_hard = _newton(B, D, weights, lo, hi, lam, F_out, shift, 0.0, True, False)
     if outcome == _CONVERGED:
@@ -415,46 +417,58 @@ def stress_squared_weights(pcsa):
     return 1.0 / pcsa**2
 
 
-def _vector(name, value, size, allow_inf=False):
+def _as_array(name, value, ndim):
     array = np.ascontiguousarray(value, dtype=np.float64)
-    if array.shape != (size,):
-        raise InputError(f"load_sharing({name})", f"shape ({size},)", f"shape {array.shape}")
-    bad = np.isnan(array) if allow_inf else ~np.isfinite(array)
-    if np.any(bad):
-        j = int(np.flatnonzero(bad)[0])
-        raise InputError(f"load_sharing({name}[{j}])", "a finite number" if not allow_inf else "a number", "NaN")
+    if array.ndim != ndim:
+        raise InputError(f"load_sharing({name})", f"a {ndim}-D array", f"shape {array.shape}")
     return array
 
 
+def _first_bad(name, bad, values, expected):
+    if np.any(bad):
+        j = int(np.flatnonzero(bad)[0])
+        raise InputError(f"load_sharing({name}[{j}])", expected, repr(float(values[j])))
+
+
+def _raise_bad_input(B, D, weights, lo, hi, reserve_weight, lam):
+    """Raise the :class:`InputError` that names what the kernel rejected (called only after QP_BAD_INPUT)."""
+    n = B.shape[1]
+    if B.shape[0] != N_DOF:
+        raise InputError("load_sharing(B)", f"shape ({N_DOF}, n_muscles)", f"shape {B.shape}")
+    for name, array, size in (("D", D, N_DOF), ("weights", weights, n), ("lo", lo, n), ("hi", hi, n),
+                              ("lam0", lam, N_DOF)):
+        if array.shape != (size,):
+            raise InputError(f"load_sharing({name})", f"shape ({size},)", f"shape {array.shape}")
+    if not np.all(np.isfinite(B)):
+        raise InputError("load_sharing(B)", "finite moment arms", "NaN or inf")
+    _first_bad("D", ~np.isfinite(D), D, "a finite number")
+    _first_bad("weights", ~(np.isfinite(weights) & (weights > 0.0)), weights, "a finite weight > 0")
+    _first_bad("lo", np.isnan(lo) | (lo == np.inf), lo, "a number < inf")
+    _first_bad("hi", np.isnan(hi) | (hi == -np.inf), hi, "a number > -inf")
+    _first_bad("lo", lo > hi, lo, "lo <= hi")
+    if not (np.isfinite(reserve_weight) and reserve_weight > 0.0):
+        raise InputError("load_sharing(reserve_weight)", "a finite weight > 0", repr(reserve_weight))
+    raise InputError("load_sharing", "input the kernel accepts", "input it rejected")
+
+
 def load_sharing(B, D, weights, lo, hi, reserve_weight=DEFAULT_RESERVE_WEIGHT, lam0=None) -> LoadSharingResult:
-    """Validate the inputs and solve the load-sharing QP (module docstring; kernel :func:`solve_load_sharing`).
+    """Solve the load-sharing QP (module docstring; kernel :func:`solve_load_sharing`), raising on bad input.
 
     B (3, n) quasi-moment arms, m; D (3,) generalized force, N m; weights (n,) > 0; lo, hi (n,) force
     bounds, N (may be infinite, ``lo <= hi``); reserve_weight > 0, cost per (N m)**2; lam0 (3,) warm start
-    (``multipliers`` of a previous result) or None for a cold start.  Raises :class:`InputError` on bad input.
+    (``multipliers`` of a previous result) or None (or NaN) for a cold start.  The kernel checks the input;
+    when it reports ``QP_BAD_INPUT`` an :class:`InputError` names the argument and entry at fault.
     """
-    B = np.ascontiguousarray(B, dtype=np.float64)
-    if B.ndim != 2 or B.shape[0] != N_DOF or B.shape[1] < 1:
-        raise InputError("load_sharing(B)", f"shape ({N_DOF}, n_muscles) with n_muscles >= 1", f"shape {B.shape}")
-    if not np.all(np.isfinite(B)):
-        raise InputError("load_sharing(B)", "finite moment arms", "NaN or inf")
-    n = B.shape[1]
-    D = _vector("D", D, N_DOF)
-    weights = _vector("weights", weights, n)
-    lo = _vector("lo", lo, n, allow_inf=True)
-    hi = _vector("hi", hi, n, allow_inf=True)
-    if np.any(weights <= 0.0):
-        j = int(np.flatnonzero(weights <= 0.0)[0])
-        raise InputError(f"load_sharing(weights[{j}])", "a weight > 0", repr(float(weights[j])))
-    wrong = (lo > hi) | (lo == np.inf) | (hi == -np.inf)
-    if np.any(wrong):
-        j = int(np.flatnonzero(wrong)[0])
-        raise InputError(f"load_sharing(lo[{j}], hi[{j}])", "lo <= hi, lo < inf, hi > -inf", f"{lo[j]}, {hi[j]}")
+    B = _as_array("B", B, 2)
+    D = _as_array("D", D, 1)
+    weights = _as_array("weights", weights, 1)
+    lo = _as_array("lo", lo, 1)
+    hi = _as_array("hi", hi, 1)
+    lam = np.zeros(N_DOF) if lam0 is None else _as_array("lam0", lam0, 1).copy()
     reserve_weight = float(reserve_weight)
-    if not (np.isfinite(reserve_weight) and reserve_weight > 0.0):
-        raise InputError("load_sharing(reserve_weight)", "a finite weight > 0", repr(reserve_weight))
-    lam = np.zeros(N_DOF) if lam0 is None else _vector("lam0", lam0, N_DOF).copy()
-    forces = np.empty(n)
+    forces = np.empty(B.shape[1])
     reserves = np.empty(N_DOF)
     status, iterations = solve_load_sharing(B, D, weights, lo, hi, reserve_weight, lam, forces, reserves)
+    if status == QP_BAD_INPUT:
+        _raise_bad_input(B, D, weights, lo, hi, reserve_weight, lam)
     return LoadSharingResult(forces, reserves, int(status), int(iterations), lam)
