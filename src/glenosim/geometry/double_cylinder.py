@@ -4,7 +4,9 @@ Cylinder 1 (U) lies on the P side, cylinder 2 (V) on the S side.  The path is P 
 straight bridge -> H -> (helix on V) -> T2 -> S, with G = T1 and H = Q2.  G and H come from the source's
 fixed-point iteration: wrap P -> H over U, take its exit point as G (P if U is inactive); wrap G -> S over V, take
 its entry point as the new H (S if V is inactive); repeat until H moves less than ``FIXED_POINT_TOLERANCE``.  At
-the fixed point the bridge is tangent to both helices, so the path is a geodesic.  The iteration starts from
+the fixed point the bridge is tangent to both helices, so the path is a geodesic.  The iteration converges
+linearly at a steady ratio along one direction; after two such passes H is extrapolated to the limit (Aitken's
+delta-squared on the step), which halves the number of passes and leaves the fixed point unchanged.  The iteration starts from
 H = S (the source starts from an arbitrary point on V) and fails with ``NOT_CONVERGED``, rather than silently, after
 ``FIXED_POINT_MAX_PASSES`` passes or as soon as H returns to where it was two passes before: near a cylinder's
 180 deg limit the active flags can alternate with no consistent path.  Which cylinders are active is read from
@@ -17,11 +19,15 @@ import numpy as np
 from numba import njit
 
 from . import status as st
-from ._vector import all_finite, distance, store, sub, unit_or_zero, vec
+from ._vector import all_finite, combine, distance, dot, norm, store, sub, unit_or_zero, vec
 from .cylinder import cylinder_absolute
 
 FIXED_POINT_TOLERANCE = 1e-10  # m (the source's 1e-7 mm)
 FIXED_POINT_MAX_PASSES = 200
+# Aitken-type extrapolation of H after two plain passes with the same active flags whose steps are parallel
+# (cos^2 of their angle at least this) and shrink by a steady ratio of at most this.
+EXTRAPOLATION_ALIGNMENT = 0.98
+EXTRAPOLATION_MAX_RATIO = 0.9
 
 
 @njit(cache=True)
@@ -57,7 +63,10 @@ def double_cylinder_absolute(P, S, C1, z1, R1, C2, z2, R2):
     q1 = G = P
     t2 = S
     tq1 = tt1 = tq2 = tt2 = line
-    H_before = P  # H two passes back, to detect a 2-cycle
+    H_before = P  # H two plain passes back, to detect a 2-cycle
+    step_before = P  # the previous pass's step of H, for the extrapolation
+    have_step = False
+    flags_before = (False, False)
     for _ in range(FIXED_POINT_MAX_PASSES):
         s1, L1, q1, G, tq1, tt1 = cylinder_absolute(P, H, C1, z1, R1)
         if s1 < 0:
@@ -69,30 +78,45 @@ def double_cylinder_absolute(P, S, C1, z1, R1, C2, z2, R2):
             return s2, straight, fail_points, fail_tangents, False, False
         if not st.is_wrapped(s2):
             H_new = t2 = S
-        moved = distance(H_new, H)
-        if moved < FIXED_POINT_TOLERANCE:
-            H = H_new
+        step = sub(H_new, H)
+        if norm(step) < FIXED_POINT_TOLERANCE:
             converged = True
             break
         if distance(H_new, H_before) < FIXED_POINT_TOLERANCE:
             break  # the active flags alternate: no consistent path
         H_before = H
-        H = H_new
+        flags = (st.is_wrapped(s1), st.is_wrapped(s2))
+        H_next = H_new
+        extrapolated = False
+        if have_step and flags == flags_before:
+            # Linear convergence at a steady ratio k along one direction: jump to the limit H_new + k/(1-k) step.
+            k = dot(step, step_before) / dot(step_before, step_before)
+            aligned = dot(step, step_before) ** 2 >= EXTRAPOLATION_ALIGNMENT * dot(step, step) * dot(
+                step_before, step_before)
+            if 0.0 < k <= EXTRAPOLATION_MAX_RATIO and aligned:
+                H_next = combine(1.0, H_new, k / (1.0 - k), step)
+                extrapolated = True
+                H_before = P  # the next step starts from an extrapolated point: no 2-cycle test against it
+        have_step = not extrapolated
+        step_before = step
+        flags_before = flags
+        H = H_next
     if not converged:
         return st.NOT_CONVERGED, straight, fail_points, fail_tangents, False, False
     active1 = st.is_wrapped(s1)
     active2 = st.is_wrapped(s2)
     reduced = _is_reduced(s1) or _is_reduced(s2)
     if active1 and active2:
+        # U's path ran P -> G -> H (this pass's target), V's G -> H_new -> S: count the bridge once
         length = L1 - distance(G, H) + L2
-        return _combine_status(reduced, True), length, (q1, G, H, t2), (tq1, tt1, tq2, tt2), True, True
+        return _combine_status(reduced, True), length, (q1, G, H_new, t2), (tq1, tt1, tq2, tt2), True, True
     if active1:
         s1, L1, q1, G, tq1, tt1 = cylinder_absolute(P, S, C1, z1, R1)
         if s1 < 0 or not st.is_wrapped(s1):
             return s1, straight, fail_points, fail_tangents, False, False
         return s1, L1, (q1, G, S, S), (tq1, tt1, line, line), True, False
     if active2:
-        return s2, L2, (P, P, H, t2), (line, line, tq2, tt2), False, True
+        return s2, L2, (P, P, H_new, t2), (line, line, tq2, tt2), False, True
     return _combine_status(reduced, False), straight, fail_points, fail_tangents, False, False
 
 
