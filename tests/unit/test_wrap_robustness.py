@@ -1,8 +1,10 @@
 """Property tests: on any finite input, degenerate ones included, every kernel returns a known status and finite
-geometry, never a path shorter than the straight line, and the straight line itself whenever it does not wrap."""
+geometry, never a path shorter than the straight line, and the straight line itself whenever it does not wrap.
+Numba's default error model raises ZeroDivisionError on a float division by zero, so these also catch any
+unguarded division."""
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as hs
 
 from glenosim.geometry import status as st
@@ -46,6 +48,7 @@ def test_sphere(P, S, C, R):
 
 
 @SETTINGS
+@example(np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]), np.zeros(3), np.array([0.0, 1.0, 1.0]), 1.0)
 @given(vector, vector, vector, vector, radius)
 def test_stub(P, S, C, z, R):
     status, length, Q, T = wrap_stub(P, S, C, z, R)

@@ -52,17 +52,20 @@ JUNCTION_SCAN = 32
 
 @njit(cache=True)
 def _junction_slope(u, a, r, lz, hz, sig, u_h):
-    """dL/du / r and its derivative for the helix-then-great-circle path (see :func:`junction_core`)."""
+    """dL/du / r and its derivative for the helix-then-great-circle path (see :func:`junction_core`).
+
+    The helix term is the cosine of the helix's slope, the sphere term minus that of the great circle at W.
+    Where a term is 0/0 (the helix starting at l on the junction plane; W at h's azimuth with h on the junction
+    plane) it takes its limit from the admissible side: 1 and 0.
+    """
     A = a + r * u
-    w = A * A + lz * lz
-    sw = math.sqrt(w)
+    sw = math.hypot(A, lz)
     d = u - u_h
     sd = math.sin(d)
-    v = hz * hz + sig * sig * sd * sd
-    sv = math.sqrt(v)
-    g = A / sw + sig * sd / sv
-    dg = r * lz * lz / (w * sw) + sig * math.cos(d) * hz * hz / (v * sv)
-    return g, dg
+    sv = math.hypot(hz, sig * sd)
+    helix, d_helix = (A / sw, r * (lz / sw) ** 2 / sw) if sw > 0.0 else (1.0, 0.0)
+    sphere, d_sphere = (sig * sd / sv, sig * math.cos(d) * (hz / sv) ** 2 / sv) if sv > 0.0 else (0.0, 0.0)
+    return helix + sphere, d_helix + d_sphere
 
 
 @njit(cache=True)
@@ -156,8 +159,9 @@ def junction_core(l, h, z, r, sgn):
     q = add(q_plane, scale(q_height, z))
     alpha_h = math.atan2(c, r)
     hh = scale(1.0 / norm(h), h)
-    m = combine(1.0, w, -dot(w, hh), hh)
-    t = combine(r * math.cos(alpha_h), hh, r * math.sin(alpha_h) / norm(m), m)
+    m = combine(1.0, w, -dot(w, hh), hh)  # in the great circle's plane, normal to h (zero if W is on C-h)
+    m_len = norm(m)
+    t = combine(r * math.cos(alpha_h), hh, r * math.sin(alpha_h) / m_len if m_len > 0.0 else 0.0, m)
     tq = unit_or_zero(combine(sgn * A / r, cross(z, q_plane), -lz, z))
     tt = unit_or_zero(cross(unit_or_zero(cross(w, h)), t))
     return st.WRAPPED, best_length, q, t, tq, tt
