@@ -56,7 +56,8 @@ def _cmd_run(args) -> int:
     settings = Settings(
         controller=args.controller, gain=args.lambda_, integrator=args.integrator,
         step=None if adaptive else args.step, rtol=args.rtol, atol=args.atol,
-        mode="zoh" if args.sample_period else "continuous", sample_period=args.sample_period,
+        mode=("zoh-feedback" if args.hold == "feedback" else "zoh") if args.sample_period else "continuous",
+        sample_period=args.sample_period,
         hand_load=args.hand_load, duration=args.duration,
     )
     from .results.result import RESULT_FILES
@@ -126,6 +127,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--sample-period", type=float, default=None, metavar="TS",
                      help="zero-order hold: evaluate the controller every TS s and hold it (default: at every "
                           "Runge-Kutta stage)")
+    run.add_argument("--hold", choices=("feedback", "all"), default="feedback",
+                     help="with --sample-period: hold only the feedback (the feedforward is a schedule of time, "
+                          "evaluated at every stage) or the whole controller; default: %(default)s")
     run.add_argument("--hand-load", type=float, default=0.0, metavar="KG", help="mass held in the hand, kg")
     run.add_argument("--duration", type=float, default=None, help="simulated time, s (default: the motion's)")
     run.add_argument("--out", default="glenosim-out", help="output folder (default: %(default)s)")

@@ -25,10 +25,16 @@ from .kinematics.rotations import COORDINATE_NAMES
 from .model.load import load_model
 from .model.spec import Model
 from .results.result import Result
-from .system import CONTROLLER_CODES, build_system, control_layout, plant, solve3, state_terms
+from .closed_loop import plant
+from .control.controllers import feedforward
+from .state import solve3, state_terms
+from .system import CONTROLLER_CODES, build_system, control_layout
 
 INTEGRATORS = {"rkf45": RKF45, "dopri54": DOPRI54}
-MODES = ("continuous", "zoh")
+MODES = ("continuous", "zoh", "zoh-feedback")
+"""continuous: controller at every Runge-Kutta stage; zoh: the whole controller sampled every Ts and held;
+zoh-feedback: the feedback sampled and held, the feedforward (a function of time only, a schedule known in
+advance) evaluated at every stage."""
 STATE_LIMIT = np.array([2 * np.pi] * 3 + [200.0] * 3)  # rad, rad/s: beyond this a run has run away
 CHUNK_S = 0.1  # s of simulated time per compiled call (progress bar and interrupt granularity)
 RESERVE_THRESHOLD_NM = 1e-3  # N m: reserve torques above this count as reserve use
@@ -67,7 +73,7 @@ class Settings:
             raise InputError("gain (lambda)", "lambda > 0 (1/s)", repr(self.gain))
         if self.hand_load < 0:
             raise InputError("hand_load", "a load >= 0 kg", repr(self.hand_load))
-        if self.mode == "zoh" and not (self.sample_period or 0) > 0:
+        if self.mode != "continuous" and not (self.sample_period or 0) > 0:
             raise InputError("sample_period", "a sample period > 0 s with zero-order hold", repr(self.sample_period))
 
 
@@ -102,9 +108,10 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
     duration = settings.duration if settings.duration is not None else reference.duration
     reference.check_duration(duration)
     sys = build_system(model, reference.knots, reference.coeffs, controller=settings.controller, gain=settings.gain,
-                       hand_load=settings.hand_load, reserve_weight=settings.reserve_weight)
+                       hand_load=settings.hand_load, reserve_weight=settings.reserve_weight,
+                       feedforward_in_plant=settings.mode == "zoh-feedback")
     tableau = INTEGRATORS[settings.integrator]
-    sample_period = settings.sample_period if settings.mode == "zoh" else None
+    sample_period = settings.sample_period if settings.mode != "continuous" else None
     output_step = max(settings.output_step, settings.step or 0.0)
     edges = _chunk_edges(duration, output_step, sample_period, settings.step)
     x = np.zeros(6)
@@ -165,13 +172,19 @@ def _assemble(model, reference, sys, settings, t, xs, us, status, message, count
     glenoid_axis = model.glenoid.cone_base_centre - (model.landmark("scapula", "GH") - model.landmark("humerus", "GH"))
     glenoid_axis = glenoid_axis / np.linalg.norm(glenoid_axis)
     wrap_failures = 0
+    force_ff_reported = us[:, layout["force_ff"]].copy()
+    reserve_ff_reported = us[:, layout["reserve_ff"]].copy()
     for i in range(k):
+        if sys.feedforward_in_plant:  # the feedforward in force at t[i], not the one held with the feedback
+            feedforward(t[i], sys, force_ff_reported[i], reserve_ff_reported[i])
         q_d[i], qd_d[i], _ = reference(t[i])
         q, qd = xs[i, :3].copy(), xs[i, 3:].copy()
         B, M, C, G, fails, length[i], point, direction, body_R, _, J, bias = state_terms(sys, q, qd)
         wrap_failures += fails
-        force = us[i, layout["force_ff"]] + us[i, layout["force_fb"]]
-        tau = B @ force + us[i, layout["reserve_ff"]] + us[i, layout["reserve_fb"]]
+        force = force_ff_reported[i] + us[i, layout["force_fb"]]
+        if sys.feedforward_in_plant:
+            force = np.minimum(np.maximum(force, sys.force_min), sys.force_max)
+        tau = B @ force + reserve_ff_reported[i] + us[i, layout["reserve_fb"]]
         qdd = solve3(M, tau - C - G)
         jf_thorax[i] = joint_reaction(q, qd, qdd, sys.mass, sys.com, sys.gravity, J, bias, force,
                                       np.ascontiguousarray(direction))
@@ -179,7 +192,7 @@ def _assemble(model, reference, sys, settings, t, xs, us, status, message, count
         norm = np.linalg.norm(jf_scapula[i])
         jf_angle[i] = np.arctan2(np.linalg.norm(np.cross(jf_scapula[i], glenoid_axis)),
                                  jf_scapula[i] @ glenoid_axis) if norm > 0 else 0.0
-    reserve = us[:, layout["reserve_ff"]] + us[:, layout["reserve_fb"]]
+    reserve = reserve_ff_reported + us[:, layout["reserve_fb"]]
     qp_bad = (us[:, layout["qp_status_ff"]] != QP_OK) | (us[:, layout["qp_status_fb"]] != QP_OK)
     reserve_samples = int(np.sum(np.abs(reserve).max(axis=1) > RESERVE_THRESHOLD_NM)) if k else 0
     counters.update(qp_calls=counters["controller_calls"] * (1 if settings.controller == "ff" else 2),
@@ -201,7 +214,7 @@ def _assemble(model, reference, sys, settings, t, xs, us, status, message, count
     return Result(
         time=t, coordinate_names=COORDINATE_NAMES, muscle_names=model.muscle_names,
         q=xs[:, :3], qd=xs[:, 3:], q_desired=q_d, qd_desired=qd_d,
-        force_ff=us[:, layout["force_ff"]], force_fb=us[:, layout["force_fb"]], reserve=reserve,
+        force_ff=force_ff_reported, force_fb=us[:, layout["force_fb"]], reserve=reserve,
         muscle_length=length, joint_force_thorax=jf_thorax, joint_force_scapula=jf_scapula,
         joint_force_angle=jf_angle, body_weight_N=model.body_mass * float(np.linalg.norm(model.gravity)),
         status=status, message=message, counters=counters, settings=settings_dict, provenance=provenance,

@@ -9,13 +9,10 @@ feedback parts (N), their reserve torques (N m, generalized) and bookkeeping fla
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
-from .dynamics.kernels import generalized_muscle_matrix, lump_point_load, mass_matrix_and_bias
+from .dynamics.kernels import lump_point_load
 from .geometry.arrays import MuscleArrays
-from .geometry.paths import muscle_geometry
-from .kinematics.girdle import KinematicsArrays, kinematics_arrays, shoulder_pose
-from .kinematics.rotations import partial_angular_velocities
+from .kinematics.girdle import KinematicsArrays, kinematics_arrays
 from .model.spec import Model
 
 CONTROLLER_FF, CONTROLLER_FF_FB, CONTROLLER_FF_FB_SINGLE_QP = 0, 1, 2
@@ -39,6 +36,7 @@ class SystemArrays(NamedTuple):
     motion_coeffs: np.ndarray
     gain: float  # feedback lambda, 1/s
     controller: int  # CONTROLLER_* code
+    feedforward_in_plant: bool  # True: the feedforward is evaluated at every stage, only the feedback is held
 
 
 def control_size(n_muscles: int) -> int:
@@ -59,7 +57,7 @@ def control_layout(n_muscles: int) -> dict[str, slice]:
 
 def build_system(model: Model, motion_knots, motion_coeffs, *, controller: str = "ff+fb", gain: float = 10.0,
                  hand_load: float = 0.0, weights=None, force_min=None, force_max=None,
-                 reserve_weight: float = 1e16) -> SystemArrays:
+                 reserve_weight: float = 1e16, feedforward_in_plant: bool = False) -> SystemArrays:
     """Prepare the compiled system.  ``weights`` default to 1/PCSA^2 (sum of squared stresses), bounds to
     0 .. F_max; ``hand_load`` (kg) is a point mass at the model's arm load point."""
     arm = model.arm
@@ -80,68 +78,5 @@ def build_system(model: Model, motion_knots, motion_coeffs, *, controller: str =
         motion_coeffs=np.ascontiguousarray(motion_coeffs, dtype=float),
         gain=float(gain),
         controller=CONTROLLER_CODES[controller],
+        feedforward_in_plant=bool(feedforward_in_plant),
     )
-
-
-@njit(cache=True)
-def state_terms(sys, q, qd):
-    """Moment-arm matrix B (3 x n), M, C, G and the number of failed muscle wraps at state (q, qd).
-
-    Also returns the muscle lengths (n,), the first humerus-fixed path points and pull directions (n, 3,
-    thorax frame) and the bone poses, for reporting.
-    """
-    n = sys.muscles.point_body.shape[0]
-    body_R = np.empty((4, 3, 3))
-    body_origin = np.empty((4, 3))
-    J = np.empty((3, 3))
-    bias = np.empty(3)
-    shoulder_pose(sys.kin, q, qd, body_R, body_origin, J, bias)
-    length = np.empty(n)
-    arm = np.empty((n, 3))
-    point = np.empty((n, 3))
-    direction = np.empty((n, 3))
-    status = np.empty(n, dtype=np.int64)
-    muscle_geometry(body_R, body_origin, sys.muscles, length, arm, point, direction, status)
-    E = partial_angular_velocities(q)
-    B = generalized_muscle_matrix(E, J, body_origin[3], point, direction)
-    M, C, G = mass_matrix_and_bias(q, qd, sys.mass, sys.com, sys.inertia_com, sys.gravity, J, bias)
-    failures = 0
-    for j in range(n):
-        if status[j] < 0:
-            failures += 1
-    return B, M, C, G, failures, length, point, direction, body_R, body_origin, J, bias
-
-
-@njit(cache=True)
-def plant(t, x, u, sys):
-    """State derivative: qdd = M^-1 (B (F_ff + F_fb) + reserves - C - G)."""
-    n = sys.muscles.point_body.shape[0]
-    q = x[:3].copy()
-    qd = x[3:].copy()
-    B, M, C, G, _, _, _, _, _, _, _, _ = state_terms(sys, q, qd)
-    force = u[:n] + u[n:2 * n]
-    tau = B @ force + u[2 * n:2 * n + 3] + u[2 * n + 3:2 * n + 6]
-    xdot = np.empty(6)
-    xdot[:3] = qd
-    xdot[3:] = solve3(M, tau - C - G)
-    return xdot
-
-
-MIN_RELATIVE_DET = 1e-12  # det(M) / max|M|^3 below this: M is singular (gimbal lock) for the solve
-
-
-@njit(cache=True)
-def solve3(M, b):
-    """``M^-1 b`` for a 3 x 3 matrix by Cramer's rule; NaN (never an exception) when M is singular or not finite,
-    so that the integrator reports the state as non-finite with its time and coordinate."""
-    out = np.empty(3)
-    scale = np.abs(M).max()
-    det = np.linalg.det(M) if np.all(np.isfinite(M)) else np.nan
-    if not (scale > 0 and abs(det) > MIN_RELATIVE_DET * scale**3):
-        out[:] = np.nan
-        return out
-    for k in range(3):
-        Mk = M.copy()
-        Mk[:, k] = b
-        out[k] = np.linalg.det(Mk) / det
-    return out

@@ -12,9 +12,26 @@ F_fb is reported as F - F_ff.
 import numpy as np
 from numba import njit
 
-from ..system import CONTROLLER_FF, CONTROLLER_FF_FB_SINGLE_QP, state_terms
+from ..state import state_terms
+from ..system import CONTROLLER_FF, CONTROLLER_FF_FB_SINGLE_QP
 from .qp import solve_load_sharing
 from .reference import evaluate
+
+
+@njit(cache=True)
+def feedforward(t, sys, force_out, reserve_out):
+    """Feedforward forces F_ff (N) and reserves r_ff (N m) at time t (s) along the desired motion (paper Eq. 3).
+
+    Returns ``(qp_status, wrap_failures)``.  Depends on t only, so it can be scheduled in advance.
+    """
+    q_d, qd_d, qdd_d = np.empty(3), np.empty(3), np.empty(3)
+    evaluate(sys.motion_knots, sys.motion_coeffs, t, q_d, qd_d, qdd_d)
+    B_d, M_d, C_d, G_d, fail_d, _, _, _, _, _, _, _ = state_terms(sys, q_d, qd_d)
+    demand = M_d @ qdd_d + C_d + G_d
+    lam = np.zeros(3)
+    status, _ = solve_load_sharing(B_d, demand, sys.weights, sys.force_min, sys.force_max, sys.reserve_weight,
+                                   lam, force_out, reserve_out)
+    return status, fail_d
 
 
 @njit(cache=True)
@@ -24,13 +41,9 @@ def controller(t, x, sys):
     u = np.zeros(2 * n + 9)
     q_d, qd_d, qdd_d = np.empty(3), np.empty(3), np.empty(3)
     evaluate(sys.motion_knots, sys.motion_coeffs, t, q_d, qd_d, qdd_d)
-    B_d, M_d, C_d, G_d, fail_d, _, _, _, _, _, _, _ = state_terms(sys, q_d, qd_d)
-    demand = M_d @ qdd_d + C_d + G_d
     force_ff = np.empty(n)
     reserve_ff = np.empty(3)
-    lam = np.zeros(3)
-    status_ff, _ = solve_load_sharing(B_d, demand, sys.weights, sys.force_min, sys.force_max, sys.reserve_weight,
-                                      lam, force_ff, reserve_ff)
+    status_ff, fail_d = feedforward(t, sys, force_ff, reserve_ff)
     u[:n] = force_ff
     u[2 * n:2 * n + 3] = reserve_ff
     u[2 * n + 6] = status_ff
@@ -46,7 +59,7 @@ def controller(t, x, sys):
     demand_fb = M @ v + C + G
     force_fb = np.empty(n)
     reserve_fb = np.empty(3)
-    lam[:] = 0.0
+    lam = np.zeros(3)
     if sys.controller == CONTROLLER_FF_FB_SINGLE_QP:
         status_fb, _ = solve_load_sharing(B, demand_fb, sys.weights, sys.force_min, sys.force_max,
                                           sys.reserve_weight, lam, force_fb, reserve_fb)
