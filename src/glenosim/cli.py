@@ -136,7 +136,23 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--overwrite", action="store_true", help="replace glenosim results already in --out")
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.set_defaults(func=_cmd_run)
+
+    for name, module, summary in (
+        ("reproduce", "reproduce", "rerun the seed paper's experiments (Figs. 2-3, effort table) and explain them"),
+        ("bench", "bench", "timing table: glenosim vs the paper's published times (and OpenSim CMC if installed)"),
+    ):
+        sub_parser = sub.add_parser(name, help=summary, description=summary)
+        _delegate(sub_parser, module)
     return parser
+
+
+def _delegate(sub_parser: argparse.ArgumentParser, module: str) -> None:
+    """A subcommand whose arguments and work live in ``glenosim.<module>`` (``add_arguments``, ``main``)."""
+    import importlib
+
+    mod = importlib.import_module(f"glenosim.{module}")
+    mod.add_arguments(sub_parser)
+    sub_parser.set_defaults(func=mod.main)
 
 
 def main(argv=None) -> int:
