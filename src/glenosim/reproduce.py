@@ -1,9 +1,225 @@
-"""glenosim reproduce (being written)."""
+"""``glenosim reproduce``: the seed paper's experiments on the default model, with the paper's numbers beside ours.
+
+Scenarios (paper, Results): feedforward only at steps 1e-5, 1e-4 and 1e-2 s (Fig. 2) and feedforward + feedback
+at 0.01 and 0.1 s (Fig. 3), all on the paper's motion with fixed-step Runge-Kutta-Fehlberg 4(5).  The paper's
+"stepsize" is run in both readings: the controller evaluated at every Runge-Kutta stage (``continuous``) and the
+whole controller evaluated once per step and held over it (``zoh``).  The open-loop linearization along the
+motion explains the feedforward drift (``open_loop_growth``).
+"""
+
+import json
+import time as wallclock
+from pathlib import Path
+
+import numpy as np
+
+PAPER_FF_1E5_S = 6.5 * 3600.0  # s, "6.5 [hrs] of CPU time"
+PAPER_FFFB_001_S = 135.0  # s, FF+FB at 0.01 s, "roughly the same computational effort" as FF at 0.01 s
+PAPER_RATIO_FF1E4_OVER_FFFB01 = 393.0
+# The paper gives no time for FF at 1e-4 s; with a cost proportional to the number of steps it is a tenth of
+# the 1e-5 s run, and FF+FB at 0.1 s is then 393 times less than that.
+PAPER_FF_1E4_DERIVED_S = PAPER_FF_1E5_S / 10.0
+PAPER_FFFB_01_DERIVED_S = PAPER_FF_1E4_DERIVED_S / PAPER_RATIO_FF1E4_OVER_FFFB01
+
+FF_STEPS = (1e-5, 1e-4, 1e-2)
+FFFB_STEPS = (1e-2, 1e-1)
+MODES = ("continuous", "zoh")
+QUICK_SKIP_STEP = 1e-5
 
 
-def add_arguments(parser):
-    """Command-line arguments of `glenosim reproduce`."""
+def paper_time(controller: str, step: float) -> tuple[float | None, str]:
+    """The paper's CPU time for a scenario (s) and where it comes from."""
+    if controller == "ff" and step == 1e-5:
+        return PAPER_FF_1E5_S, "stated: 6.5 h"
+    if controller == "ff" and step == 1e-4:
+        return PAPER_FF_1E4_DERIVED_S, "derived: 6.5 h / 10 (cost proportional to steps)"
+    if controller == "ff" and step == 1e-2:
+        return PAPER_FFFB_001_S, "stated as roughly the FF+FB 0.01 s effort (135 s)"
+    if controller == "ff+fb" and step == 1e-2:
+        return PAPER_FFFB_001_S, "stated: 135 s"
+    if controller == "ff+fb" and step == 1e-1:
+        return PAPER_FFFB_01_DERIVED_S, "derived: FF 1e-4 s time / 393"
+    return None, ""
+
+
+def scenarios(quick: bool = False):
+    """(controller, step, mode) in the order they are run."""
+    out = []
+    for step in FF_STEPS:
+        if quick and step == QUICK_SKIP_STEP:
+            continue
+        out += [("ff", step, mode) for mode in MODES]
+    for step in FFFB_STEPS:
+        out += [("ff+fb", step, mode) for mode in MODES]
+    return out
+
+
+def run_scenario(model, controller: str, step: float, mode: str, duration: float | None):
+    """One scenario's Result (the whole controller held over each step in ``zoh`` mode)."""
+    from .simulate import Settings, simulate
+
+    settings = Settings(controller=controller, step=step, mode=mode,
+                        sample_period=step if mode == "zoh" else None, duration=duration,
+                        output_step=max(step, 0.01),
+                        extra={"scenario": f"{controller} step {step:g} s {mode}"})
+    return simulate(model, None, settings)
+
+
+def table_row(result, controller: str, step: float, mode: str, wall: float) -> dict:
+    """The reproduction table's row for one scenario (degrees, seconds)."""
+    s = result.summary()
+    paper_s, paper_note = paper_time(controller, step)
+    err = np.degrees(np.abs(result.tracking_error)) if result.n_finite else np.zeros((0, 3))
+    row = {
+        "controller": controller, "step_s": step, "mode": mode, "status": result.status,
+        "t_reached_s": float(result.time[result.n_finite - 1]) if result.n_finite else 0.0,
+        "max_error_deg": float(err.max()) if err.size else None,
+    }
+    for name in result.coordinate_names:
+        row[f"max_error_{name}_deg"] = s["tracking_error_max_deg"][name]
+        row[f"rms_error_{name}_deg"] = s["tracking_error_rms_deg"][name]
+    row.update({
+        "time_error_exceeds_1deg_s": s["time_error_exceeds_1deg_s"],
+        "rhs_calls": result.counters["rhs_calls"], "qp_calls": result.counters["qp_calls"],
+        "wall_s": wall, "paper_s": paper_s, "paper_note": paper_note,
+        "paper_over_glenosim": paper_s / wall if paper_s else None,
+    })
+    return row
+
+
+def open_loop_growth(model, times):
+    """Largest real part (1/s) of the eigenvalues of the open-loop linearization along the paper's motion.
+
+    At each time the feedforward forces of the desired state are frozen and the plant's Jacobian d(xdot)/dx
+    is taken by central differences; a positive real eigenvalue is the rate at which a small error grows.
+    """
+    from .closed_loop import plant
+    from .control.controllers import controller
+    from .control.reference import paper_motion
+    from .system import build_system
+
+    reference = paper_motion()
+    sys = build_system(model, reference.knots, reference.coeffs, controller="ff")
+    h = 1e-6
+    growth = np.empty(len(times))
+    for k, t in enumerate(times):
+        q, qd, _ = reference(t)
+        x = np.concatenate([q, qd])
+        u = controller(t, x, sys)
+        A = np.empty((6, 6))
+        for i in range(6):
+            dx = np.zeros(6)
+            dx[i] = h
+            A[:, i] = (plant(t, x + dx, u, sys) - plant(t, x - dx, u, sys)) / (2 * h)
+        growth[k] = np.linalg.eigvals(A).real.max()
+    return growth
+
+
+def run_reproduction(out_dir, *, quick: bool = False, duration: float | None = None, overwrite: bool = False,
+                     progress: bool = True):
+    """Run every scenario, write the table (CSV, Markdown), figures and summary; return the table rows."""
+    from tqdm import tqdm
+
+    from .errors import InputError
+    from .model.load import load_model
+    from .plotting.reproduction import plot_figure, plot_growth
+    from .results.atomic import atomic_write_text
+
+    out = Path(out_dir)
+    own = ("reproduction.csv", "reproduction.md", "reproduction.json", "figure2.png", "figure3.png",
+           "figure2_zoh.png", "figure3_zoh.png", "open_loop_growth.png")
+    present = [n for n in own if (out / n).exists()]
+    if present and not overwrite:
+        raise InputError(f"--out {out}", "a folder without reproduction results, or --overwrite",
+                         f"files of an earlier run: {', '.join(present)}")
+    out.mkdir(parents=True, exist_ok=True)
+    model = load_model("default")
+    rows, results = [], {}
+    bar = tqdm(scenarios(quick), desc="reproduce", unit="scenario", disable=not progress)
+    for controller, step, mode in bar:
+        bar.set_postfix_str(f"{controller} {step:g} s {mode}")
+        start = wallclock.perf_counter()
+        result = run_scenario(model, controller, step, mode, duration)
+        wall = wallclock.perf_counter() - start
+        rows.append(table_row(result, controller, step, mode, wall))
+        results[(controller, step, mode)] = result
+    growth_t = np.linspace(0.0, duration or 7.2, 73)
+    growth = open_loop_growth(model, growth_t)
+
+    columns = list(rows[0])
+    csv_lines = [",".join(columns)] + [",".join("" if r[c] is None else str(r[c]) for c in columns) for r in rows]
+    atomic_write_text(out / "reproduction.csv", "\n".join(csv_lines) + "\n")
+    atomic_write_text(out / "reproduction.md", markdown_table(rows) + "\n")
+    claims = headline_claims(rows)
+    summary = {"rows": rows, "claims": claims,
+               "open_loop_growth_per_s": {"time_s": growth_t.tolist(), "max_real_eigenvalue": growth.tolist()}}
+    atomic_write_text(out / "reproduction.json", json.dumps(summary, indent=2) + "\n")
+    for mode in MODES:
+        suffix = "" if mode == "continuous" else "_zoh"
+        plot_figure(out / f"figure2{suffix}.png", [results[k] for k in results if k[0] == "ff" and k[2] == mode],
+                    "Feedforward only (paper Fig. 2)", mode)
+        plot_figure(out / f"figure3{suffix}.png", [results[k] for k in results if k[0] == "ff+fb" and k[2] == mode],
+                    "Feedforward + feedback (paper Fig. 3)", mode)
+    plot_growth(out / "open_loop_growth.png", growth_t, growth)
+    return rows, claims
+
+
+def headline_claims(rows) -> dict:
+    """The paper's two headline claims as measured numbers (continuous mode)."""
+    by = {(r["controller"], r["step_s"], r["mode"]): r for r in rows}
+    claims = {}
+    ff, fb = by.get(("ff", 1e-2, "continuous")), by.get(("ff+fb", 1e-2, "continuous"))
+    if ff and fb:
+        claims["ff+fb_vs_ff_at_0.01"] = {
+            "error_ratio_ff_over_ff+fb": ff["max_error_deg"] / max(fb["max_error_deg"], 1e-300),
+            "wall_ratio_ff+fb_over_ff": fb["wall_s"] / ff["wall_s"],
+            "ff_status": ff["status"], "ff_t_reached_s": ff["t_reached_s"],
+        }
+    ff4, fb1 = by.get(("ff", 1e-4, "continuous")), by.get(("ff+fb", 1e-1, "continuous"))
+    if ff4 and fb1:
+        claims["ff+fb_0.1_vs_ff_1e-4"] = {
+            "wall_ratio_ff_over_ff+fb": ff4["wall_s"] / fb1["wall_s"],
+            "rhs_ratio_ff_over_ff+fb": ff4["rhs_calls"] / fb1["rhs_calls"],
+            "paper_ratio": PAPER_RATIO_FF1E4_OVER_FFFB01,
+            "max_error_deg_ff_1e-4": ff4["max_error_deg"], "max_error_deg_ff+fb_0.1": fb1["max_error_deg"],
+        }
+    return claims
+
+
+def markdown_table(rows) -> str:
+    header = ["controller", "step s", "mode", "status", "max error deg (flex/abd/rot)", "RMS error deg",
+              "first > 1 deg s", "RHS", "QP", "wall s", "paper s", "paper / glenosim"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+
+    def f(v, fmt):
+        return "-" if v is None else format(v, fmt)
+
+    for r in rows:
+        maxes = "/".join(f(r[k], ".3g") for k in r if k.startswith("max_error_") and k != "max_error_deg")
+        rms = "/".join(f(r[k], ".3g") for k in r if k.startswith("rms_error_"))
+        status = r["status"] if r["status"] != "diverged" else f"diverged at {r['t_reached_s']:.2f} s"
+        lines.append("| " + " | ".join([
+            r["controller"], f"{r['step_s']:g}", r["mode"], status, maxes, rms,
+            f(r["time_error_exceeds_1deg_s"], ".2f"), str(r["rhs_calls"]), str(r["qp_calls"]),
+            f(r["wall_s"], ".3g"), f(r["paper_s"], ".4g"), f(r["paper_over_glenosim"], ".3g"),
+        ]) + " |")
+    return "\n".join(lines)
+
+
+def add_arguments(parser) -> None:
+    """Command-line arguments of ``glenosim reproduce``."""
+    parser.add_argument("--out", default="glenosim-reproduction", help="output folder (default: %(default)s)")
+    parser.add_argument("--quick", action="store_true", help="skip the 1e-5 s feedforward runs")
+    parser.add_argument("--duration", type=float, default=None,
+                        help="simulate only the first DURATION s of the motion (default: all 7.2 s)")
+    parser.add_argument("--overwrite", action="store_true", help="replace an earlier reproduction in --out")
 
 
 def main(args) -> int:
-    raise SystemExit("glenosim reproduce: not available yet")
+    rows, claims = run_reproduction(args.out, quick=args.quick, duration=args.duration, overwrite=args.overwrite)
+    print(markdown_table(rows))
+    for name, values in claims.items():
+        print(f"{name}: " + ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
+                                      for k, v in values.items()))
+    print(f"wrote the table, figures and reproduction.json to {args.out}/")
+    return 0
