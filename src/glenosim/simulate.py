@@ -112,7 +112,9 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
                        feedforward_in_plant=settings.mode == "zoh-feedback")
     tableau = INTEGRATORS[settings.integrator]
     sample_period = settings.sample_period if settings.mode != "continuous" else None
-    output_step = max(settings.output_step, settings.step or 0.0)
+    output_step = settings.output_step
+    if settings.step is not None:  # outputs on the step grid: the nearest whole number of steps, at least one
+        output_step = settings.step * max(1, round(settings.output_step / settings.step))
     edges = _chunk_edges(duration, output_step, sample_period, settings.step)
     x = np.zeros(6)
     x[:3] = reference(0.0)[0]
