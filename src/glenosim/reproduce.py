@@ -1,10 +1,15 @@
-"""``glenosim reproduce``: the seed paper's experiments on the default model, with the paper's numbers beside ours.
+"""``glenosim reproduce``: the seed paper's experiments, with the paper's numbers beside ours.
 
 Scenarios (paper, Results): feedforward only at steps 1e-5, 1e-4 and 1e-2 s (Fig. 2) and feedforward + feedback
 at 0.01 and 0.1 s (Fig. 3), all on the paper's motion with fixed-step Runge-Kutta-Fehlberg 4(5).  The paper's
 "stepsize" is run in both readings: the controller evaluated at every Runge-Kutta stage (``continuous``) and the
-whole controller evaluated once per step and held over it (``zoh``).  The open-loop linearization along the
-motion explains the feedforward drift (``open_loop_growth``).
+whole controller evaluated once per step and held over it (``zoh``).  Each runs on two arms:
+
+- ``default``: the default model (rigid arm of 3.51 kg with its inertia from segment data);
+- ``source``: the same model with the arm the source code used, the data set's stored DYDATA segment (3.67 kg,
+  COM at mid-humerus, inertia 1.996/1.996/0.309 taken as kg m^2: about 100 times a real arm's).
+
+The open-loop linearization along the motion (``open_loop_growth``) explains the feedforward drift.
 """
 
 import json
@@ -21,6 +26,7 @@ PAPER_RATIO_FF1E4_OVER_FFFB01 = 393.0
 PAPER_FF_1E4_DERIVED_S = PAPER_FF_1E5_S / 10.0
 PAPER_FFFB_01_DERIVED_S = PAPER_FF_1E4_DERIVED_S / PAPER_RATIO_FF1E4_OVER_FFFB01
 
+ARMS = ("source", "default")
 FF_STEPS = (1e-5, 1e-4, 1e-2)
 FFFB_STEPS = (1e-2, 1e-1)
 MODES = ("continuous", "zoh")
@@ -43,15 +49,32 @@ def paper_time(controller: str, step: float) -> tuple[float | None, str]:
 
 
 def scenarios(quick: bool = False):
-    """(controller, step, mode) in the order they are run."""
+    """(arm, controller, step, mode) in the order they are run."""
     out = []
-    for step in FF_STEPS:
-        if quick and step == QUICK_SKIP_STEP:
-            continue
-        out += [("ff", step, mode) for mode in MODES]
-    for step in FFFB_STEPS:
-        out += [("ff+fb", step, mode) for mode in MODES]
+    for arm in ARMS:
+        for step in FF_STEPS:
+            if quick and step == QUICK_SKIP_STEP:
+                continue
+            out += [(arm, "ff", step, mode) for mode in MODES]
+        for step in FFFB_STEPS:
+            out += [(arm, "ff+fb", step, mode) for mode in MODES]
     return out
+
+
+def source_arm_model(model):
+    """``model`` with the arm the source code used: the data set's stored lumped segment (DYDATA_VHP).
+
+    Mass 3.67 kg at mid-humerus (0, 0, -0.157) m, inertia about the COM diag(1.996, 1.996, 0.309) read as
+    kg m^2, as the source's code does (its comment sums upper-arm, forearm and hand values without the
+    parallel-axis theorem; as kg m^2 they are about 100 times a real arm's).
+    """
+    import dataclasses
+
+    from .model.spec import Arm
+
+    arm = Arm(3.67, np.array([0.0, 0.0, -0.1570247]), np.diag([1.996, 1.996, 0.309]), model.arm.load_point,
+              "stored DYDATA_VHP humerus segment, inertia as the source code uses it")
+    return dataclasses.replace(model, arm=arm, name=f"{model.name} (source-code arm)")
 
 
 def run_scenario(model, controller: str, step: float, mode: str, duration: float | None):
@@ -65,13 +88,13 @@ def run_scenario(model, controller: str, step: float, mode: str, duration: float
     return simulate(model, None, settings)
 
 
-def table_row(result, controller: str, step: float, mode: str, wall: float) -> dict:
+def table_row(result, arm: str, controller: str, step: float, mode: str, wall: float) -> dict:
     """The reproduction table's row for one scenario (degrees, seconds)."""
     s = result.summary()
     paper_s, paper_note = paper_time(controller, step)
     err = np.degrees(np.abs(result.tracking_error)) if result.n_finite else np.zeros((0, 3))
     row = {
-        "controller": controller, "step_s": step, "mode": mode, "status": result.status,
+        "arm": arm, "controller": controller, "step_s": step, "mode": mode, "status": result.status,
         "t_reached_s": float(result.time[result.n_finite - 1]) if result.n_finite else 0.0,
         "max_error_deg": float(err.max()) if err.size else None,
     }
@@ -126,40 +149,44 @@ def run_reproduction(out_dir, *, quick: bool = False, duration: float | None = N
     from .results.atomic import atomic_write_text
 
     out = Path(out_dir)
-    own = ("reproduction.csv", "reproduction.md", "reproduction.json", "figure2.png", "figure3.png",
-           "figure2_zoh.png", "figure3_zoh.png", "open_loop_growth.png")
+    own = ("reproduction.csv", "reproduction.md", "reproduction.json", "open_loop_growth.png") + tuple(
+        f"{fig}{arm}{mode}.png" for fig in ("figure2", "figure3") for arm in ("", "_default") for mode in ("", "_zoh"))
     present = [n for n in own if (out / n).exists()]
     if present and not overwrite:
         raise InputError(f"--out {out}", "a folder without reproduction results, or --overwrite",
                          f"files of an earlier run: {', '.join(present)}")
     out.mkdir(parents=True, exist_ok=True)
-    model = load_model("default")
+    default = load_model("default")
+    models = {"default": default, "source": source_arm_model(default)}
     rows, results = [], {}
     bar = tqdm(scenarios(quick), desc="reproduce", unit="scenario", disable=not progress)
-    for controller, step, mode in bar:
-        bar.set_postfix_str(f"{controller} {step:g} s {mode}")
+    for arm, controller, step, mode in bar:
+        bar.set_postfix_str(f"{arm} arm, {controller} {step:g} s {mode}")
         start = wallclock.perf_counter()
-        result = run_scenario(model, controller, step, mode, duration)
+        result = run_scenario(models[arm], controller, step, mode, duration)
         wall = wallclock.perf_counter() - start
-        rows.append(table_row(result, controller, step, mode, wall))
-        results[(controller, step, mode)] = result
-    growth_t = np.linspace(0.0, duration or 7.2, 73)
-    growth = open_loop_growth(model, growth_t)
+        rows.append(table_row(result, arm, controller, step, mode, wall))
+        results[(arm, controller, step, mode)] = result
+    growth_t = np.linspace(0.0, duration or 7.2, 145)
+    growth = {arm: open_loop_growth(models[arm], growth_t) for arm in ARMS}
 
     columns = list(rows[0])
     csv_lines = [",".join(columns)] + [",".join("" if r[c] is None else str(r[c]) for c in columns) for r in rows]
     atomic_write_text(out / "reproduction.csv", "\n".join(csv_lines) + "\n")
     atomic_write_text(out / "reproduction.md", markdown_table(rows) + "\n")
-    claims = headline_claims(rows)
-    summary = {"rows": rows, "claims": claims,
-               "open_loop_growth_per_s": {"time_s": growth_t.tolist(), "max_real_eigenvalue": growth.tolist()}}
+    claims = {arm: headline_claims([r for r in rows if r["arm"] == arm]) for arm in ARMS}
+    amplification = {arm: float(np.trapezoid(np.maximum(g, 0.0), growth_t) / np.log(10)) for arm, g in growth.items()}
+    summary = {"rows": rows, "claims": claims, "open_loop_growth_per_s": {
+        "time_s": growth_t.tolist(), **{arm: g.tolist() for arm, g in growth.items()}},
+        "open_loop_amplification_log10": amplification}
     atomic_write_text(out / "reproduction.json", json.dumps(summary, indent=2) + "\n")
-    for mode in MODES:
-        suffix = "" if mode == "continuous" else "_zoh"
-        plot_figure(out / f"figure2{suffix}.png", [results[k] for k in results if k[0] == "ff" and k[2] == mode],
-                    "Feedforward only (paper Fig. 2)", mode)
-        plot_figure(out / f"figure3{suffix}.png", [results[k] for k in results if k[0] == "ff+fb" and k[2] == mode],
-                    "Feedforward + feedback (paper Fig. 3)", mode)
+    for arm in ARMS:
+        for mode in MODES:
+            suffix = ("" if arm == "source" else "_default") + ("" if mode == "continuous" else "_zoh")
+            for fig, controller, title in (("figure2", "ff", "Feedforward only (paper Fig. 2)"),
+                                           ("figure3", "ff+fb", "Feedforward + feedback (paper Fig. 3)")):
+                picked = [results[k] for k in results if k[0] == arm and k[1] == controller and k[3] == mode]
+                plot_figure(out / f"{fig}{suffix}.png", picked, f"{title}, {arm} arm", mode)
     plot_growth(out / "open_loop_growth.png", growth_t, growth)
     return rows, claims
 
@@ -187,7 +214,7 @@ def headline_claims(rows) -> dict:
 
 
 def markdown_table(rows) -> str:
-    header = ["controller", "step s", "mode", "status", "max error deg (flex/abd/rot)", "RMS error deg",
+    header = ["arm", "controller", "step s", "mode", "status", "max error deg (flex/abd/rot)", "RMS error deg",
               "first > 1 deg s", "RHS", "QP", "wall s", "paper s", "paper / glenosim"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
 
@@ -199,7 +226,7 @@ def markdown_table(rows) -> str:
         rms = "/".join(f(r[k], ".3g") for k in r if k.startswith("rms_error_"))
         status = r["status"] if r["status"] != "diverged" else f"diverged at {r['t_reached_s']:.2f} s"
         lines.append("| " + " | ".join([
-            r["controller"], f"{r['step_s']:g}", r["mode"], status, maxes, rms,
+            r["arm"], r["controller"], f"{r['step_s']:g}", r["mode"], status, maxes, rms,
             f(r["time_error_exceeds_1deg_s"], ".2f"), str(r["rhs_calls"]), str(r["qp_calls"]),
             f(r["wall_s"], ".3g"), f(r["paper_s"], ".4g"), f(r["paper_over_glenosim"], ".3g"),
         ]) + " |")
@@ -218,8 +245,9 @@ def add_arguments(parser) -> None:
 def main(args) -> int:
     rows, claims = run_reproduction(args.out, quick=args.quick, duration=args.duration, overwrite=args.overwrite)
     print(markdown_table(rows))
-    for name, values in claims.items():
-        print(f"{name}: " + ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
-                                      for k, v in values.items()))
+    for arm, arm_claims in claims.items():
+        for name, values in arm_claims.items():
+            print(f"{arm} arm, {name}: " + ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
+                                                     for k, v in values.items()))
     print(f"wrote the table, figures and reproduction.json to {args.out}/")
     return 0

@@ -46,14 +46,15 @@ def test_reproduce_command_writes_table_figures_and_summary(tmp_path, capsys):
     assert main(["reproduce", "--quick", "--duration", "0.3", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "ff+fb" in out and "paper" in out
-    for name in ("reproduction.csv", "reproduction.md", "reproduction.json", "figure2.png", "figure3.png",
-                 "figure2_zoh.png", "figure3_zoh.png", "open_loop_growth.png"):
+    for name in ("reproduction.csv", "reproduction.md", "reproduction.json", "figure2.png", "figure3_zoh.png",
+                 "figure2_default.png", "figure3_default_zoh.png", "open_loop_growth.png"):
         assert (tmp_path / name).stat().st_size > 0, name
     header = (tmp_path / "reproduction.csv").read_text().splitlines()[0].split(",")
-    for column in ("controller", "step_s", "mode", "max_error_deg", "wall_s"):
+    for column in ("arm", "controller", "step_s", "mode", "max_error_deg", "wall_s"):
         assert column in header
     summary = json.loads((tmp_path / "reproduction.json").read_text())
-    assert {"ff+fb_vs_ff_at_0.01", "ff+fb_0.1_vs_ff_1e-4"} <= set(summary["claims"])
+    for arm in ("source", "default"):
+        assert {"ff+fb_vs_ff_at_0.01", "ff+fb_0.1_vs_ff_1e-4"} <= set(summary["claims"][arm])
     assert main(["reproduce", "--quick", "--duration", "0.3", "--out", str(tmp_path)]) == 2  # no silent overwrite
 
 
@@ -67,3 +68,17 @@ def test_headline_claims_from_rows():
     claims = headline_claims(rows)["ff+fb_vs_ff_at_0.01"]
     assert claims["error_ratio_ff_over_ff+fb"] == pytest.approx(1000.0)
     assert claims["wall_ratio_ff+fb_over_ff"] == pytest.approx(2.0)
+
+
+def test_source_arm_with_held_controller_reproduces_the_papers_pattern(model):
+    """With the arm inertia the source code used and the controller held over each step, feedforward alone
+    drifts less as the step shrinks, and feedback tracks the whole motion far better at the same step."""
+    from glenosim.reproduce import source_arm_model
+
+    source = source_arm_model(model)
+    ff_coarse = run_scenario(source, "ff", 1e-2, "zoh", None)
+    ff_fine = run_scenario(source, "ff", 1e-3, "zoh", None)
+    fb = run_scenario(source, "ff+fb", 1e-2, "zoh", None)
+    assert max_error(ff_fine) < max_error(ff_coarse)
+    assert max_error(fb) * 100 <= max_error(ff_coarse)
+    assert fb.time[-1] == pytest.approx(7.2)

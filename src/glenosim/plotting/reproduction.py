@@ -45,10 +45,12 @@ def plot_figure(path: Path, results, title: str, mode: str) -> Path:
     return Path(path)
 
 
-def plot_growth(path: Path, time, growth) -> Path:
-    """Largest real eigenvalue of the open-loop linearization (1/s) along the motion."""
+def plot_growth(path: Path, time, growth: dict) -> Path:
+    """Largest real eigenvalue of the open-loop linearization (1/s) along the motion, one line per arm."""
     fig, ax = plt.subplots(figsize=(8, 4), constrained_layout=True)
-    ax.semilogy(time, np.maximum(growth, 1e-3), color="tab:blue", lw=1.8)
+    for arm, values in growth.items():
+        ax.semilogy(time, np.maximum(values, 1e-3), lw=1.8, label=f"{arm} arm")
+    ax.legend()
     ax.set_xlabel("time along the paper's motion (s)")
     ax.set_ylabel("largest real eigenvalue (1/s)")
     ax.set_title("Open loop under feedforward forces: the rate at which a small error grows")
