@@ -1,14 +1,30 @@
 """The ``glenosim`` command line: thin wrappers that parse, call the API and print.
 
-Bad input ends with a one-line message naming the file and field (exit status 2), never a traceback.
+Nothing ends in a traceback (unless ``--debug``): every failure is one line on stderr and an exit status,
+
+* 0: the run finished (status ``ok`` or ``reserves_used``);
+* 2: bad input (model, motion, settings, output folder), named by file and key before any simulating;
+* 3: the run stopped or finished flagged (``diverged``, ``wrap_failed``, ``numerical_error``, ...); the
+  results up to the failure are written;
+* 4: a file could not be read or written (disk full, permissions);
+* 70: a bug in glenosim (an unexpected exception; ``--debug`` shows its traceback);
+* 130: interrupted (Ctrl-C); a run interrupted while simulating writes what it computed first.
 """
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
 from . import __version__
 from .errors import InputError
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+EXIT_RUN_FLAGGED = 3
+EXIT_IO_ERROR = 4
+EXIT_INTERNAL_ERROR = 70
+EXIT_INTERRUPTED = 130
 
 
 def _add_model_option(p: argparse.ArgumentParser) -> None:
@@ -60,10 +76,12 @@ def _cmd_run(args) -> int:
         sample_period=args.sample_period,
         hand_load=args.hand_load, duration=args.duration,
     )
-    from .results.result import RESULT_FILES
+    from .results.result import COMPLETED_STATUSES, RESULT_FILES
 
     out = Path(args.out)
-    present = [name for name in RESULT_FILES if (out / name).exists()]
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}", "a folder for the result files", "a file")
+    present = [name for name in RESULT_FILES if (out / name).exists() or (out / name).is_symlink()]
     if present and not args.overwrite:  # checked before the run, so no simulation is wasted
         raise InputError(f"--out {out}", "a folder without glenosim results, or --overwrite",
                          f"result files of an earlier run: {', '.join(present)}")
@@ -71,7 +89,9 @@ def _cmd_run(args) -> int:
     paths = write_outputs(result, out, overwrite=args.overwrite, figures=not args.no_figures)
     print(run_table(result))
     print(f"wrote {len(paths)} files to {out}/")
-    return 0 if result.status in ("ok", "reserves_used") else 3
+    if result.status == "interrupted":
+        return EXIT_INTERRUPTED
+    return EXIT_OK if result.status in COMPLETED_STATUSES else EXIT_RUN_FLAGGED
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -81,6 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "Sarshari et al. 2021; Ingram 2015).",
     )
     parser.add_argument("--version", action="version", version=f"glenosim {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an unexpected error")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     model = sub.add_parser("model", help="inspect a model")
@@ -155,14 +176,31 @@ def _delegate(sub_parser: argparse.ArgumentParser, module: str) -> None:
     sub_parser.set_defaults(func=mod.main)
 
 
+def _fail(text: str, status: int) -> int:
+    print("glenosim: error: " + " ".join(text.split()), file=sys.stderr)
+    return status
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return args.func(args)
     except InputError as exc:
-        print(f"glenosim: error: {exc}", file=sys.stderr)
-        return 2
+        return _fail(str(exc), EXIT_BAD_INPUT)
+    except KeyboardInterrupt:
+        return _fail("interrupted (Ctrl-C); files being written were left out, none is truncated", EXIT_INTERRUPTED)
+    except BrokenPipeError:  # the reader of stdout went away (e.g. `glenosim run | head`): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_IO_ERROR
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        return _fail(f"{where}{exc.strerror or exc}", EXIT_IO_ERROR)
+    except Exception as exc:
+        if args.debug:
+            raise
+        return _fail(f"internal error, a bug in glenosim (rerun with --debug for the traceback): "
+                     f"{type(exc).__name__}: {exc}", EXIT_INTERNAL_ERROR)
 
 
 if __name__ == "__main__":

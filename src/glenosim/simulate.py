@@ -6,11 +6,16 @@ and an interrupt (Ctrl-C) keeps everything computed so far.  Chunk ends lie on t
 instants, so in fixed-step mode the chunking does not change the result.
 """
 
+import hashlib
+import math
+import platform
 import time as wallclock
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numba
 import numpy as np
+import scipy
 from tqdm import tqdm
 
 from . import __version__
@@ -38,6 +43,16 @@ advance) evaluated at every stage."""
 STATE_LIMIT = np.array([2 * np.pi] * 3 + [200.0] * 3)  # rad, rad/s: beyond this a run has run away
 CHUNK_S = 0.1  # s of simulated time per compiled call (progress bar and interrupt granularity)
 RESERVE_THRESHOLD_NM = 1e-3  # N m: reserve torques above this count as reserve use
+MIN_STEP_S = 1e-6  # s: smallest fixed step accepted (a chunk of finer steps would not answer Ctrl-C for minutes)
+MAX_ADAPTIVE_STEPS_PER_CHUNK = 100_000  # accepted steps per CHUNK_S: a mean step of 1 us means the run is grinding
+FAILURE_STATUS = {
+    Status.NON_FINITE: "diverged", Status.OUT_OF_BOUNDS: "diverged", Status.NON_FINITE_DERIVATIVE: "diverged",
+    Status.STEP_TOO_SMALL: "step_too_small", Status.MAX_STEPS: "step_limit",
+}
+"""Result status of a run that the integrator stopped early, by the integrator's status."""
+NUMERICAL_ERRORS = (ArithmeticError, np.linalg.LinAlgError)
+"""Exceptions a compiled kernel may raise on non-finite intermediate values; the run stops with the status
+``numerical_error`` and keeps the chunks completed before."""
 
 
 @dataclass(frozen=True)
@@ -59,6 +74,7 @@ class Settings:
     extra: dict = field(default_factory=dict)
 
     def check(self) -> None:
+        """Raise :class:`InputError` naming the first setting that cannot run (before any work is done)."""
         if self.controller not in CONTROLLER_CODES:
             raise InputError("controller", f"one of {', '.join(CONTROLLER_CODES)}", repr(self.controller))
         if self.integrator not in INTEGRATORS:
@@ -67,14 +83,32 @@ class Settings:
             raise InputError("mode", f"one of {', '.join(MODES)}", repr(self.mode))
         if (self.step is None) == (self.rtol is None):
             raise InputError("step / rtol", "either a fixed step or a relative tolerance", "both or neither")
-        if self.step is not None and not self.step > 0:
-            raise InputError("step", "a step > 0 s", repr(self.step))
-        if not self.gain > 0:
-            raise InputError("gain (lambda)", "lambda > 0 (1/s)", repr(self.gain))
-        if self.hand_load < 0:
-            raise InputError("hand_load", "a load >= 0 kg", repr(self.hand_load))
-        if self.mode != "continuous" and not (self.sample_period or 0) > 0:
+        _check_number("step", self.step, f"a finite step >= {MIN_STEP_S:g} s", low=MIN_STEP_S, optional=True)
+        _check_number("rtol", self.rtol, "a finite relative tolerance > 0", positive=True, optional=True)
+        _check_number("atol", self.atol, "a finite absolute tolerance >= 0", low=0.0, optional=True)
+        _check_number("gain (lambda)", self.gain, "a finite lambda > 0 (1/s)", positive=True)
+        _check_number("hand_load", self.hand_load, "a finite load >= 0 kg", low=0.0)
+        _check_number("duration", self.duration, "a finite duration > 0 s", positive=True, optional=True)
+        _check_number("output_step", self.output_step, "a finite output step > 0 s", positive=True)
+        _check_number("reserve_weight", self.reserve_weight, "a finite weight > 0", positive=True)
+        _check_number("sample_period", self.sample_period, "a finite sample period > 0 s", positive=True,
+                      optional=True)
+        if self.mode != "continuous" and self.sample_period is None:
             raise InputError("sample_period", "a sample period > 0 s with zero-order hold", repr(self.sample_period))
+        if self.mode == "continuous" and self.sample_period is not None:
+            raise InputError("sample_period", "no sample period in continuous mode (or a zero-order-hold mode)",
+                             repr(self.sample_period))
+        if self.atol is not None and self.rtol is None:
+            raise InputError("atol", "an absolute tolerance only with rtol (adaptive steps)", repr(self.atol))
+
+
+def _check_number(name, value, expected, *, low=None, positive=False, optional=False):
+    if value is None and optional:
+        return
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise InputError(name, expected, repr(value))
+    if not math.isfinite(value) or (positive and value <= 0) or (low is not None and value < low):
+        raise InputError(name, expected, repr(value))
 
 
 def _motion(motion, model: Model) -> Reference:
@@ -134,12 +168,18 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
             common = dict(t_eval=t_eval, sample_period=sample_period, state_limit=STATE_LIMIT,
                           state_names=[*COORDINATE_NAMES, *(f"{c}_rate" for c in COORDINATE_NAMES)],
                           tableau=tableau)
-            if settings.step is not None:
-                run = integrate_fixed(plant, controller_kernel, sys, x, (t0, t1), settings.step, **common)
-            else:
-                run = integrate_adaptive(plant, controller_kernel, sys, x, (t0, t1), rtol=settings.rtol,
-                                         atol=settings.atol if settings.atol is not None else settings.rtol,
-                                         **common)
+            try:
+                if settings.step is not None:
+                    run = integrate_fixed(plant, controller_kernel, sys, x, (t0, t1), settings.step, **common)
+                else:
+                    run = integrate_adaptive(plant, controller_kernel, sys, x, (t0, t1), rtol=settings.rtol,
+                                             atol=settings.atol if settings.atol is not None else settings.rtol,
+                                             max_steps=MAX_ADAPTIVE_STEPS_PER_CHUNK, **common)
+            except NUMERICAL_ERRORS as exc:
+                status = "numerical_error"
+                message = (f"a kernel failed on non-finite values between t = {t0:.9g} and {t1:.9g} s "
+                           f"({type(exc).__name__}: {exc}); results kept up to t = {t0:.9g} s")
+                break
             first = 0 if k == 0 else 1
             times.append(run.t[first:])
             states.append(run.x[first:])
@@ -148,11 +188,14 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
                 counters[name] += getattr(run.counters, name)
             bar.update(1)
             if run.status != Status.SUCCESS:
-                status, message = "diverged", run.message
+                status, message = FAILURE_STATUS[run.status], run.message
+                if run.status == Status.MAX_STEPS:
+                    message += f" (within {t1 - t0:.3g} s of simulated time: the adaptive steps became tiny)"
                 break
             x = run.x_reached.copy()
     except KeyboardInterrupt:
-        status, message = "interrupted", f"interrupted by the user after t = {times[-1][-1] if times else 0:g} s"
+        reached = float(times[-1][-1]) if times else 0.0
+        status, message = "interrupted", f"interrupted by the user; results kept up to t = {reached:.9g} s"
     finally:
         bar.close()
     wall = wallclock.perf_counter() - start
@@ -160,10 +203,19 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
     xs = np.concatenate(states) if states else np.zeros((0, 6))
     us = np.concatenate(controls) if controls else np.zeros((0, 2 * model.n_muscles + 9))
     counters["wall_time_s"] = wall
-    return _assemble(model, reference, sys, settings, t, xs, us, status, message, counters)
+    return _assemble(model, reference, sys, settings, t, xs, us, status, message, counters,
+                     motion_sha256=_file_sha256(motion))
 
 
-def _assemble(model, reference, sys, settings, t, xs, us, status, message, counters) -> Result:
+def _file_sha256(motion) -> str | None:
+    """sha256 of a motion given as a file path (None for the paper's motion or a Reference)."""
+    if isinstance(motion, str | Path):
+        return hashlib.sha256(Path(motion).read_bytes()).hexdigest()
+    return None
+
+
+def _assemble(model, reference, sys, settings, t, xs, us, status, message, counters, *,
+              motion_sha256=None) -> Result:
     """Post-process the sampled run into a Result: desired motion, lengths, joint reaction, flags."""
     n = model.n_muscles
     layout = control_layout(n)
@@ -200,16 +252,24 @@ def _assemble(model, reference, sys, settings, t, xs, us, status, message, count
     counters.update(qp_calls=counters["controller_calls"] * (1 if settings.controller == "ff" else 2),
                     qp_nonzero_status_samples=int(qp_bad.sum()), reserve_samples=reserve_samples,
                     wrap_failures=wrap_failures)
-    if status == "ok" and reserve_samples:
-        status = "reserves_used"
-        message = (f"reserve torques above {RESERVE_THRESHOLD_NM:g} N m at {reserve_samples} of {k} output times "
-                   f"(peak {np.abs(reserve).max():.3g} N m): the muscles cannot produce the demanded torques")
-    if status == "ok" and wrap_failures:
-        status = "wrap_failed"
-        message = f"{wrap_failures} muscle wraps failed at output times; a straight line was used for them"
+    flags = []  # most severe first: a failed wrap makes the geometry approximate, reserves keep it exact
+    if wrap_failures:
+        flags.append(("wrap_failed", f"{wrap_failures} muscle wraps failed at output times; a straight line was "
+                                     "used for them"))
+    if reserve_samples:
+        flags.append(("reserves_used", f"reserve torques above {RESERVE_THRESHOLD_NM:g} N m at {reserve_samples} "
+                                       f"of {k} output times (peak {np.abs(reserve).max():.3g} N m): the muscles "
+                                       "cannot produce the demanded torques"))
+    if status == "ok" and flags:
+        status, message = flags[0][0], "; ".join(text for _, text in flags)
+    elif flags:
+        message = "; ".join([message] + [text for _, text in flags])
     provenance = {
         "glenosim_version": __version__, "model_name": model.name, "model_path": model.path,
-        "model_sha256": model.sha256, "motion": reference.source,
+        "model_sha256": model.sha256, "motion": reference.source, "motion_sha256": motion_sha256,
+        "motion_data_sha256": hashlib.sha256(reference.knots.tobytes() + reference.coeffs.tobytes()).hexdigest(),
+        "python_version": platform.python_version(), "numpy_version": np.__version__,
+        "scipy_version": scipy.__version__, "numba_version": numba.__version__, "platform": platform.platform(),
         "created": wallclock.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
     settings_dict = {k: v for k, v in settings.__dict__.items() if k != "extra"} | settings.extra
