@@ -192,24 +192,27 @@ def run_reproduction(out_dir, *, quick: bool = False, duration: float | None = N
 
 
 def headline_claims(rows) -> dict:
-    """The paper's two headline claims as measured numbers (continuous mode)."""
+    """The paper's two headline claims as measured numbers, per control mode."""
     by = {(r["controller"], r["step_s"], r["mode"]): r for r in rows}
     claims = {}
-    ff, fb = by.get(("ff", 1e-2, "continuous")), by.get(("ff+fb", 1e-2, "continuous"))
-    if ff and fb:
-        claims["ff+fb_vs_ff_at_0.01"] = {
-            "error_ratio_ff_over_ff+fb": ff["max_error_deg"] / max(fb["max_error_deg"], 1e-300),
-            "wall_ratio_ff+fb_over_ff": fb["wall_s"] / ff["wall_s"],
-            "ff_status": ff["status"], "ff_t_reached_s": ff["t_reached_s"],
-        }
-    ff4, fb1 = by.get(("ff", 1e-4, "continuous")), by.get(("ff+fb", 1e-1, "continuous"))
-    if ff4 and fb1:
-        claims["ff+fb_0.1_vs_ff_1e-4"] = {
-            "wall_ratio_ff_over_ff+fb": ff4["wall_s"] / fb1["wall_s"],
-            "rhs_ratio_ff_over_ff+fb": ff4["rhs_calls"] / fb1["rhs_calls"],
-            "paper_ratio": PAPER_RATIO_FF1E4_OVER_FFFB01,
-            "max_error_deg_ff_1e-4": ff4["max_error_deg"], "max_error_deg_ff+fb_0.1": fb1["max_error_deg"],
-        }
+    for mode in MODES:
+        ff, fb = by.get(("ff", 1e-2, mode)), by.get(("ff+fb", 1e-2, mode))
+        if ff and fb:
+            claims[f"ff+fb_vs_ff_at_0.01_{mode}"] = {
+                "error_ratio_ff_over_ff+fb": ff["max_error_deg"] / max(fb["max_error_deg"], 1e-300),
+                "wall_ratio_ff+fb_over_ff": fb["wall_s"] / ff["wall_s"],
+                "ff_status": ff["status"], "ff_t_reached_s": ff["t_reached_s"],
+            }
+        ff4, fb1 = by.get(("ff", 1e-4, mode)), by.get(("ff+fb", 1e-1, mode))
+        if ff4 and fb1:
+            claims[f"ff+fb_0.1_vs_ff_1e-4_{mode}"] = {
+                "wall_ratio_ff_over_ff+fb": ff4["wall_s"] / fb1["wall_s"],
+                "rhs_ratio_ff_over_ff+fb": ff4["rhs_calls"] / fb1["rhs_calls"],
+                "qp_ratio_ff_over_ff+fb": ff4["qp_calls"] / fb1["qp_calls"],
+                "paper_ratio": PAPER_RATIO_FF1E4_OVER_FFFB01,
+                "max_error_deg_ff_1e-4": ff4["max_error_deg"], "max_error_deg_ff+fb_0.1": fb1["max_error_deg"],
+                "ff_1e-4_status": ff4["status"], "ff+fb_0.1_status": fb1["status"],
+            }
     return claims
 
 

@@ -54,7 +54,7 @@ def test_reproduce_command_writes_table_figures_and_summary(tmp_path, capsys):
         assert column in header
     summary = json.loads((tmp_path / "reproduction.json").read_text())
     for arm in ("source", "default"):
-        assert {"ff+fb_vs_ff_at_0.01", "ff+fb_0.1_vs_ff_1e-4"} <= set(summary["claims"][arm])
+        assert {"ff+fb_vs_ff_at_0.01_zoh", "ff+fb_0.1_vs_ff_1e-4_continuous"} <= set(summary["claims"][arm])
     assert main(["reproduce", "--quick", "--duration", "0.3", "--out", str(tmp_path)]) == 2  # no silent overwrite
 
 
@@ -65,7 +65,7 @@ def test_headline_claims_from_rows():
         {"controller": "ff+fb", "step_s": 1e-2, "mode": "continuous", "max_error_deg": 0.01, "wall_s": 2.0,
          "status": "ok", "t_reached_s": 7.2, "rhs_calls": 4320},
     ]
-    claims = headline_claims(rows)["ff+fb_vs_ff_at_0.01"]
+    claims = headline_claims(rows)["ff+fb_vs_ff_at_0.01_continuous"]
     assert claims["error_ratio_ff_over_ff+fb"] == pytest.approx(1000.0)
     assert claims["wall_ratio_ff+fb_over_ff"] == pytest.approx(2.0)
 
