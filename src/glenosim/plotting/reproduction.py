@@ -14,7 +14,7 @@ def plot_figure(path: Path, results, title: str, mode: str) -> Path:
     """One column per step size, one row per coordinate; angles in degrees against time in seconds."""
     results = sorted(results, key=lambda r: r.settings["step"])
     n_rows, n_cols = 3, max(len(results), 1)
-    fig, axes = plt.subplots(n_rows, n_cols, figsize=(4.6 * n_cols, 8.0), sharex=True, squeeze=False,
+    fig, axes = plt.subplots(n_rows, n_cols, figsize=(max(4.6 * n_cols, 9.5), 8.4), sharex=True, squeeze=False,
                              constrained_layout=True)
     for c, result in enumerate(results):
         k = result.n_finite
@@ -39,7 +39,7 @@ def plot_figure(path: Path, results, title: str, mode: str) -> Path:
             ax.grid(alpha=0.3)
     axes[0, 0].legend(loc="upper left", fontsize=8)
     held = "controller at every Runge-Kutta stage" if mode == "continuous" else "controller held over each step"
-    fig.suptitle(f"{title}: desired (solid) vs simulated (dashed), RKF4(5) fixed step, {held}")
+    fig.suptitle(f"{title}\ndesired (solid) vs simulated (dashed), RKF4(5) fixed step, {held}")
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return Path(path)
