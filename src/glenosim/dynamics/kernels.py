@@ -27,7 +27,17 @@ Every kernel takes C-contiguous float64 arrays (the wrappers in :mod:`glenosim.d
 import numpy as np
 from numba import njit
 
-from ..kinematics.rotations import humerus_rotation, partial_angular_velocities, partial_angular_velocities_dot
+from ..kinematics.rotations import (
+    humerus_rotation,
+    humerus_rotation_tuple,
+    mat_mul,
+    mat_transpose,
+    mat_vec,
+    partial_angular_velocities,
+    partial_angular_velocities_dot,
+    partial_angular_velocities_dot_tuple,
+    partial_angular_velocities_tuple,
+)
 
 
 @njit(cache=True)
@@ -70,19 +80,49 @@ def mass_matrix_and_bias(q, qd, mass, com, inertia_com, gravity, gh_jacobian, gh
     humerus axes (kg m^2); ``gravity`` thorax frame (m/s^2); ``gh_jacobian`` (3 x 3, m/rad) and
     ``gh_bias_acceleration`` (m/s^2) of the GH centre, thorax frame.
     """
-    R = humerus_rotation(q)
-    E = partial_angular_velocities(q)
-    Ed = partial_angular_velocities_dot(q, qd)
-    r = R @ com
-    Ic = R @ inertia_com @ R.T
-    Vc = com_partial_velocities(r, E, gh_jacobian)
-    omega = E @ qd
-    alpha_bias = Ed @ qd
-    a_com_bias = gh_bias_acceleration + np.cross(alpha_bias, r) + np.cross(omega, np.cross(omega, r))
-    M = E.T @ Ic @ E + mass * (Vc.T @ Vc)
-    C = E.T @ (Ic @ alpha_bias + np.cross(omega, Ic @ omega)) + mass * (Vc.T @ a_com_bias)
-    G = -mass * (Vc.T @ gravity)
+    M, C, G = np.empty((3, 3)), np.empty(3), np.empty(3)
+    mass_matrix_and_bias_into(q, qd, mass, com, inertia_com, gravity, gh_jacobian, gh_bias_acceleration, M, C, G)
     return M, C, G
+
+
+@njit(cache=True)
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@njit(cache=True)
+def mass_matrix_and_bias_into(q, qd, mass, com, inertia_com, gravity, gh_jacobian, gh_bias_acceleration, M, C, G):
+    """:func:`mass_matrix_and_bias` written into ``M`` (3, 3), ``C`` (3,) and ``G`` (3,); no allocation."""
+    R = humerus_rotation_tuple(q)
+    E = partial_angular_velocities_tuple(q)
+    Ed = partial_angular_velocities_dot_tuple(q, qd)
+    Et = mat_transpose(E)
+    r = mat_vec(R, com)
+    Ic = mat_mul(mat_mul(R, inertia_com), mat_transpose(R))
+    Vc_cols = (_cross(r, Et[0]), _cross(r, Et[1]), _cross(r, Et[2]))
+    VcT = (
+        (gh_jacobian[0, 0] - Vc_cols[0][0], gh_jacobian[1, 0] - Vc_cols[0][1], gh_jacobian[2, 0] - Vc_cols[0][2]),
+        (gh_jacobian[0, 1] - Vc_cols[1][0], gh_jacobian[1, 1] - Vc_cols[1][1], gh_jacobian[2, 1] - Vc_cols[1][2]),
+        (gh_jacobian[0, 2] - Vc_cols[2][0], gh_jacobian[1, 2] - Vc_cols[2][1], gh_jacobian[2, 2] - Vc_cols[2][2]),
+    )
+    omega = mat_vec(E, qd)
+    alpha_bias = mat_vec(Ed, qd)
+    c1 = _cross(alpha_bias, r)
+    c2 = _cross(omega, _cross(omega, r))
+    a_com_bias = (gh_bias_acceleration[0] + c1[0] + c2[0], gh_bias_acceleration[1] + c1[1] + c2[1],
+                  gh_bias_acceleration[2] + c1[2] + c2[2])
+    M_rot = mat_mul(mat_mul(Et, Ic), E)
+    M_lin = mat_mul(VcT, mat_transpose(VcT))
+    Ic_alpha = mat_vec(Ic, alpha_bias)
+    gyro = _cross(omega, mat_vec(Ic, omega))
+    C_rot = mat_vec(Et, (Ic_alpha[0] + gyro[0], Ic_alpha[1] + gyro[1], Ic_alpha[2] + gyro[2]))
+    C_lin = mat_vec(VcT, a_com_bias)
+    G_lin = mat_vec(VcT, gravity)
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = M_rot[i][j] + mass * M_lin[i][j]
+        C[i] = C_rot[i] + mass * C_lin[i]
+        G[i] = -mass * G_lin[i]
 
 
 @njit(cache=True)

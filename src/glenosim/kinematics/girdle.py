@@ -15,11 +15,17 @@ from numba import njit
 from ..model.spec import GH_FIXED_IN_THORAX, Model
 from .pose import chain_pose, girdle_rotation
 from .rhythm import fit_rhythm, girdle_angles
-from .rotations import humerus_rotation, rot_x, rot_y, rot_z
-
-_KX = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
-_KY = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
-_KZ = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+from .rotations import (
+    humerus_rotation_tuple,
+    mat_array,
+    mat_lin,
+    mat_mul,
+    mat_store,
+    mat_vec,
+    tuple_rot_x,
+    tuple_rot_y,
+    tuple_rot_z,
+)
 
 
 class KinematicsArrays(NamedTuple):
@@ -55,40 +61,56 @@ def kinematics_arrays(model: Model) -> KinematicsArrays:
 @njit(cache=True)
 def elevation_derivatives(q):
     """Humerothoracic elevation theta(q) (rad), its gradient (3,) and Hessian (3, 3) in q."""
+    theta, grad, hess = elevation_derivatives_tuple(q)
+    return theta, np.array(grad), mat_array(hess)
+
+
+@njit(cache=True)
+def elevation_derivatives_tuple(q):
+    """:func:`elevation_derivatives` with the gradient and Hessian as tuples (no allocation)."""
     c0, s0 = np.cos(q[0]), np.sin(q[0])
     c1, s1 = np.cos(q[1]), np.sin(q[1])
     u = min(1.0, max(-1.0, c0 * c1))
     theta = np.arccos(u)
-    grad = np.zeros(3)
-    hess = np.zeros((3, 3))
     sin_t = np.sqrt(max(0.0, 1.0 - u * u))
     if sin_t < 1e-12:
-        return theta, grad, hess
-    du = np.array([-s0 * c1, -c0 * s1, 0.0])
-    ddu = np.array([[-c0 * c1, s0 * s1, 0.0], [s0 * s1, -c0 * c1, 0.0], [0.0, 0.0, 0.0]])
+        return theta, (0.0, 0.0, 0.0), ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    du = (-s0 * c1, -c0 * s1, 0.0)
+    ddu = ((-c0 * c1, s0 * s1, 0.0), (s0 * s1, -c0 * c1, 0.0), (0.0, 0.0, 0.0))
     f1 = -1.0 / sin_t
     f2 = -u / sin_t**3
-    for i in range(3):
-        grad[i] = f1 * du[i]
-        for j in range(3):
-            hess[i, j] = f2 * du[i] * du[j] + f1 * ddu[i, j]
+    grad = (f1 * du[0], f1 * du[1], f1 * du[2])
+    hess = (
+        (f2 * du[0] * du[0] + f1 * ddu[0][0], f2 * du[0] * du[1] + f1 * ddu[0][1], f2 * du[0] * du[2] + f1 * ddu[0][2]),
+        (f2 * du[1] * du[0] + f1 * ddu[1][0], f2 * du[1] * du[1] + f1 * ddu[1][1], f2 * du[1] * du[2] + f1 * ddu[1][2]),
+        (f2 * du[2] * du[0] + f1 * ddu[2][0], f2 * du[2] * du[1] + f1 * ddu[2][1], f2 * du[2] * du[2] + f1 * ddu[2][2]),
+    )
     return theta, grad, hess
+
+
+_TX = ((0.0, 0.0, 0.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0))  # skew generators as tuple matrices
+_TY = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (-1.0, 0.0, 0.0))
+_TZ = ((0.0, -1.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
 
 @njit(cache=True)
 def _euler_zyx_derivatives(a, da, dda):
-    """R = Rz(a2) Ry(a1) Rx(a0) and its first and second derivatives along a path with rates da, dda."""
-    A, B, C = rot_z(a[2]), rot_y(a[1]), rot_x(a[0])
-    A1 = A @ _KZ * da[2]
-    B1 = B @ _KY * da[1]
-    C1 = C @ _KX * da[0]
-    A2 = A @ (_KZ @ _KZ * da[2] ** 2 + _KZ * dda[2])
-    B2 = B @ (_KY @ _KY * da[1] ** 2 + _KY * dda[1])
-    C2 = C @ (_KX @ _KX * da[0] ** 2 + _KX * dda[0])
-    R = A @ B @ C
-    R1 = A1 @ B @ C + A @ B1 @ C + A @ B @ C1
-    R2 = A2 @ B @ C + A @ B2 @ C + A @ B @ C2 + 2.0 * (A1 @ B1 @ C + A1 @ B @ C1 + A @ B1 @ C1)
-    return R, R1, R2
+    """R = Rz(a2) Ry(a1) Rx(a0) and its first and second derivatives along a path with rates da, dda (tuple
+    matrices, no allocation)."""
+    A, B, C = tuple_rot_z(a[2]), tuple_rot_y(a[1]), tuple_rot_x(a[0])
+    A1 = mat_lin(da[2], mat_mul(A, _TZ), 0.0, A)
+    B1 = mat_lin(da[1], mat_mul(B, _TY), 0.0, B)
+    C1 = mat_lin(da[0], mat_mul(C, _TX), 0.0, C)
+    A2 = mat_mul(A, mat_lin(da[2] ** 2, mat_mul(_TZ, _TZ), dda[2], _TZ))
+    B2 = mat_mul(B, mat_lin(da[1] ** 2, mat_mul(_TY, _TY), dda[1], _TY))
+    C2 = mat_mul(C, mat_lin(da[0] ** 2, mat_mul(_TX, _TX), dda[0], _TX))
+    AB, A1B, AB1 = mat_mul(A, B), mat_mul(A1, B), mat_mul(A, B1)
+    R = mat_mul(AB, C)
+    R1 = mat_lin(1.0, mat_lin(1.0, mat_mul(A1B, C), 1.0, mat_mul(AB1, C)), 1.0, mat_mul(AB, C1))
+    first = mat_lin(1.0, mat_lin(1.0, mat_mul(mat_mul(A2, B), C), 1.0, mat_mul(mat_mul(A, B2), C)), 1.0,
+                    mat_mul(AB, C2))
+    mixed = mat_lin(1.0, mat_lin(1.0, mat_mul(mat_mul(A1, B1), C), 1.0, mat_mul(A1B, C1)), 1.0, mat_mul(AB1, C1))
+    return R, R1, mat_lin(1.0, first, 2.0, mixed)
 
 
 @njit(cache=True)
@@ -97,36 +119,43 @@ def shoulder_pose(kin, q, qd, body_R, body_origin, J, bias):
 
     Returns the humerothoracic elevation (rad).
     """
-    theta, grad, hess = elevation_derivatives(q)
+    theta, grad, hess = elevation_derivatives_tuple(q)
     ang = np.empty(6)
     d_ang = np.empty(6)
     dd_ang = np.empty(6)
     girdle_angles(kin.breaks, kin.coeffs, kin.rest, theta, ang, d_ang, dd_ang)
     Rc, Rc1, Rc2 = _euler_zyx_derivatives(ang[:3], d_ang[:3], dd_ang[:3])
     Rs, Rs1, Rs2 = _euler_zyx_derivatives(ang[3:], d_ang[3:], dd_ang[3:])
-    Rh = humerus_rotation(q)
-    body_R[0] = np.eye(3)
-    body_R[1] = Rc
-    body_R[2] = Rs
-    body_R[3] = Rh
+    body_R[0] = 0.0
+    for i in range(3):
+        body_R[0, i, i] = 1.0
+    mat_store(body_R[1], Rc)
+    mat_store(body_R[2], Rs)
+    mat_store(body_R[3], humerus_rotation_tuple(q))
     body_origin[0] = 0.0
     body_origin[1] = kin.sc_thorax
     if kin.gh_fixed:
         body_origin[3] = kin.gh_rest_thorax
-        body_origin[2] = kin.gh_rest_thorax - Rs @ kin.gh_scapula
+        gh_s = mat_vec(Rs, kin.gh_scapula)
+        for i in range(3):
+            body_origin[2, i] = kin.gh_rest_thorax[i] - gh_s[i]
         J[:, :] = 0.0
         bias[:] = 0.0
         return theta
-    ac = kin.sc_thorax + Rc @ kin.ac_clavicle
-    body_origin[2] = ac - Rs @ kin.ac_scapula
-    arm = kin.gh_scapula - kin.ac_scapula
-    body_origin[3] = ac + Rs @ arm
-    dx = Rc1 @ kin.ac_clavicle + Rs1 @ arm
-    ddx = Rc2 @ kin.ac_clavicle + Rs2 @ arm
-    rate = grad @ qd
-    curv = qd @ hess @ qd
+    ac_c, ac_s, gh_s = kin.ac_clavicle, kin.ac_scapula, kin.gh_scapula
+    arm = (gh_s[0] - ac_s[0], gh_s[1] - ac_s[1], gh_s[2] - ac_s[2])
+    ac_rot, ac_s_rot, arm_rot = mat_vec(Rc, ac_c), mat_vec(Rs, ac_s), mat_vec(Rs, arm)
+    dx_c, dx_s, ddx_c, ddx_s = mat_vec(Rc1, ac_c), mat_vec(Rs1, arm), mat_vec(Rc2, ac_c), mat_vec(Rs2, arm)
+    hess_qd = mat_vec(hess, qd)
+    rate = grad[0] * qd[0] + grad[1] * qd[1] + grad[2] * qd[2]
+    curv = qd[0] * hess_qd[0] + qd[1] * hess_qd[1] + qd[2] * hess_qd[2]
     for i in range(3):
+        ac = kin.sc_thorax[i] + ac_rot[i]
+        body_origin[2, i] = ac - ac_s_rot[i]
+        body_origin[3, i] = ac + arm_rot[i]
+        dx = dx_c[i] + dx_s[i]
+        ddx = ddx_c[i] + ddx_s[i]
         for j in range(3):
-            J[i, j] = dx[i] * grad[j]
-        bias[i] = ddx[i] * rate * rate + dx[i] * curv
+            J[i, j] = dx * grad[j]
+        bias[i] = ddx * rate * rate + dx * curv
     return theta

@@ -21,7 +21,10 @@ Z lateral, i.e. ``X_ISB = y``, ``Y_ISB = z``, ``Z_ISB = x`` here, and the sequen
 elevation; plane 0 = coronal abduction plane, +90 deg = forward flexion plane; axial positive = internal).
 The Y-X-Y sequence is singular at elevation 0 (arm hanging) and 180 deg.
 
-All functions are numba-compiled and work on float64 arrays.
+All functions are numba-compiled and work on float64 arrays.  Products of 3 x 3 matrices go through
+the ``mat_*`` helpers on 3 x 3 matrices held as tuples of rows: they allocate nothing, and numba's ``@``
+calls BLAS, whose per-call overhead is far larger than the 27 multiplications of a 3 x 3 product.  The
+``*_tuple`` variants return such tuple matrices; the others return arrays.
 """
 
 import numpy as np
@@ -29,6 +32,113 @@ from numba import njit
 
 COORDINATE_NAMES = ("flexion", "abduction", "external_rotation")
 ISB_ANGLE_NAMES = ("plane_of_elevation", "elevation", "axial_rotation")
+
+
+@njit(cache=True)
+def mat_mul(A, B):
+    """Product ``A B`` of 3 x 3 matrices held as tuples of rows (no allocation; also accepts arrays)."""
+    return (
+        (A[0][0] * B[0][0] + A[0][1] * B[1][0] + A[0][2] * B[2][0],
+         A[0][0] * B[0][1] + A[0][1] * B[1][1] + A[0][2] * B[2][1],
+         A[0][0] * B[0][2] + A[0][1] * B[1][2] + A[0][2] * B[2][2]),
+        (A[1][0] * B[0][0] + A[1][1] * B[1][0] + A[1][2] * B[2][0],
+         A[1][0] * B[0][1] + A[1][1] * B[1][1] + A[1][2] * B[2][1],
+         A[1][0] * B[0][2] + A[1][1] * B[1][2] + A[1][2] * B[2][2]),
+        (A[2][0] * B[0][0] + A[2][1] * B[1][0] + A[2][2] * B[2][0],
+         A[2][0] * B[0][1] + A[2][1] * B[1][1] + A[2][2] * B[2][1],
+         A[2][0] * B[0][2] + A[2][1] * B[1][2] + A[2][2] * B[2][2]),
+    )
+
+
+@njit(cache=True)
+def mat_vec(A, v):
+    """Product ``A v`` of a 3 x 3 tuple matrix and a 3-vector (tuple or array), as a tuple."""
+    return (
+        A[0][0] * v[0] + A[0][1] * v[1] + A[0][2] * v[2],
+        A[1][0] * v[0] + A[1][1] * v[1] + A[1][2] * v[2],
+        A[2][0] * v[0] + A[2][1] * v[1] + A[2][2] * v[2],
+    )
+
+
+@njit(cache=True)
+def mat_transpose(A):
+    """Transpose of a 3 x 3 tuple matrix."""
+    return ((A[0][0], A[1][0], A[2][0]), (A[0][1], A[1][1], A[2][1]), (A[0][2], A[1][2], A[2][2]))
+
+
+@njit(cache=True)
+def mat_lin(ka, A, kb, B):
+    """``ka A + kb B`` for 3 x 3 tuple matrices."""
+    return (
+        (ka * A[0][0] + kb * B[0][0], ka * A[0][1] + kb * B[0][1], ka * A[0][2] + kb * B[0][2]),
+        (ka * A[1][0] + kb * B[1][0], ka * A[1][1] + kb * B[1][1], ka * A[1][2] + kb * B[1][2]),
+        (ka * A[2][0] + kb * B[2][0], ka * A[2][1] + kb * B[2][1], ka * A[2][2] + kb * B[2][2]),
+    )
+
+
+@njit(cache=True)
+def mat_store(out, A):
+    """Write the 3 x 3 tuple matrix ``A`` into the float64 (3, 3) array ``out``."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i][j]
+
+
+@njit(cache=True)
+def mat_array(A):
+    """New float64 (3, 3) array from the tuple matrix ``A``."""
+    out = np.empty((3, 3))
+    mat_store(out, A)
+    return out
+
+
+@njit(cache=True)
+def tuple_rot_x(a):
+    """:func:`rot_x` as a tuple matrix."""
+    c, s = np.cos(a), np.sin(a)
+    return ((1.0, 0.0, 0.0), (0.0, c, -s), (0.0, s, c))
+
+
+@njit(cache=True)
+def tuple_rot_y(a):
+    """:func:`rot_y` as a tuple matrix."""
+    c, s = np.cos(a), np.sin(a)
+    return ((c, 0.0, s), (0.0, 1.0, 0.0), (-s, 0.0, c))
+
+
+@njit(cache=True)
+def tuple_rot_z(a):
+    """:func:`rot_z` as a tuple matrix."""
+    c, s = np.cos(a), np.sin(a)
+    return ((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0))
+
+
+@njit(cache=True)
+def humerus_rotation_tuple(q):
+    """:func:`humerus_rotation` as a tuple matrix (no allocation)."""
+    return mat_mul(mat_mul(tuple_rot_x(q[0]), tuple_rot_y(-q[1])), tuple_rot_z(-q[2]))
+
+
+@njit(cache=True)
+def partial_angular_velocities_tuple(q):
+    """:func:`partial_angular_velocities` as a tuple matrix (rows; no allocation)."""
+    rx = tuple_rot_x(q[0])
+    rxy = mat_mul(rx, tuple_rot_y(-q[1]))
+    return ((1.0, -rx[0][1], -rxy[0][2]), (0.0, -rx[1][1], -rxy[1][2]), (0.0, -rx[2][1], -rxy[2][2]))
+
+
+@njit(cache=True)
+def partial_angular_velocities_dot_tuple(q, qd):
+    """:func:`partial_angular_velocities_dot` as a tuple matrix (rows; no allocation)."""
+    rx = tuple_rot_x(q[0])
+    rxy = mat_mul(rx, tuple_rot_y(-q[1]))
+    y1 = (rx[0][1], rx[1][1], rx[2][1])
+    z2 = (rxy[0][2], rxy[1][2], rxy[2][2])
+    w1 = (1.0 * qd[0], 0.0 * qd[0], 0.0 * qd[0])  # angular velocity of the once-rotated frame
+    w2 = (w1[0] - y1[0] * qd[1], w1[1] - y1[1] * qd[1], w1[2] - y1[2] * qd[1])  # of the twice-rotated frame
+    c1 = (w1[1] * y1[2] - w1[2] * y1[1], w1[2] * y1[0] - w1[0] * y1[2], w1[0] * y1[1] - w1[1] * y1[0])
+    c2 = (w2[1] * z2[2] - w2[2] * z2[1], w2[2] * z2[0] - w2[0] * z2[2], w2[0] * z2[1] - w2[1] * z2[0])
+    return ((0.0, -c1[0], -c2[0]), (0.0, -c1[1], -c2[1]), (0.0, -c1[2], -c2[2]))
 
 
 @njit(cache=True)
@@ -55,7 +165,7 @@ def rot_z(a):
 @njit(cache=True)
 def humerus_rotation(q):
     """Humerus-to-thorax rotation matrix for the generalized coordinates ``q`` (rad)."""
-    return rot_x(q[0]) @ rot_y(-q[1]) @ rot_z(-q[2])
+    return mat_array(humerus_rotation_tuple(q))
 
 
 @njit(cache=True)
@@ -64,27 +174,13 @@ def partial_angular_velocities(q):
 
     Columns: the thorax x axis, minus the once-rotated y axis, minus the twice-rotated z axis.
     """
-    rx = rot_x(q[0])
-    rxy = rx @ rot_y(-q[1])
-    E = np.empty((3, 3))
-    E[:, 0] = np.array([1.0, 0.0, 0.0])
-    E[:, 1] = -rx[:, 1]
-    E[:, 2] = -rxy[:, 2]
-    return E
+    return mat_array(partial_angular_velocities_tuple(q))
 
 
 @njit(cache=True)
 def partial_angular_velocities_dot(q, qd):
     """Time derivative of ``E(q)`` along the motion with rates ``qd`` (rad/s)."""
-    rx = rot_x(q[0])
-    rxy = rx @ rot_y(-q[1])
-    ex = np.array([1.0, 0.0, 0.0])
-    w1 = ex * qd[0]  # angular velocity of the once-rotated frame
-    w2 = w1 - rx[:, 1] * qd[1]  # angular velocity of the twice-rotated frame
-    Ed = np.zeros((3, 3))
-    Ed[:, 1] = -np.cross(w1, rx[:, 1])
-    Ed[:, 2] = -np.cross(w2, rxy[:, 2])
-    return Ed
+    return mat_array(partial_angular_velocities_dot_tuple(q, qd))
 
 
 @njit(cache=True)
