@@ -3,33 +3,44 @@
 ``plant(t, x, u, sys)`` with ``x = (q, qd)`` and ``u`` the control vector (:func:`glenosim.system.control_layout`).
 With ``sys.feedforward_in_plant`` (zero-order hold of the feedback only) the feedforward part of ``u`` is
 replaced by the feedforward at the stage time ``t`` (it depends on time only, a schedule known in advance), and
-the total force F_ff(t) + F_fb,held is clipped to the muscles' bounds.
+the total force F_ff(t) + F_fb,held is clipped to the muscles' bounds.  Intermediate values live in
+``sys.work`` (overwritten on every call); only the returned derivative is allocated.
 """
 
 import numpy as np
 from numba import njit
 
-from .control.controllers import feedforward
-from .state import solve3, state_terms
+from .control.controllers import feedforward_into
+from .state import solve3_into, state_terms_into
 
 
 @njit(cache=True)
 def plant(t, x, u, sys):
     """State derivative: qdd = M^-1 (B (F_ff + F_fb) + reserves - C - G)."""
     n = sys.muscles.point_body.shape[0]
-    q = x[:3].copy()
-    qd = x[3:].copy()
-    B, M, C, G, _, _, _, _, _, _, _, _ = state_terms(sys, q, qd)
+    w = sys.work
     if sys.feedforward_in_plant:
-        force_ff = np.empty(n)
-        reserve_ff = np.empty(3)
-        feedforward(t, sys, force_ff, reserve_ff)
-        force = np.minimum(np.maximum(force_ff + u[n:2 * n], sys.force_min), sys.force_max)
-        tau = B @ force + reserve_ff + u[2 * n + 3:2 * n + 6]
+        feedforward_into(t, sys)
+        for j in range(n):
+            w.force[j] = min(max(w.force_ff[j] + u[n + j], sys.force_min[j]), sys.force_max[j])
+        for i in range(3):
+            w.tau[i] = w.reserve_ff[i] + u[2 * n + 3 + i]
     else:
-        force = u[:n] + u[n:2 * n]
-        tau = B @ force + u[2 * n:2 * n + 3] + u[2 * n + 3:2 * n + 6]
+        for j in range(n):
+            w.force[j] = u[j] + u[n + j]
+        for i in range(3):
+            w.tau[i] = u[2 * n + i] + u[2 * n + 3 + i]
+    for i in range(3):
+        w.q[i] = x[i]
+        w.qd[i] = x[3 + i]
+    a = w.actual
+    state_terms_into(sys, w.q, w.qd, a)
+    for i in range(3):
+        torque = 0.0
+        for j in range(n):
+            torque += a.B[i, j] * w.force[j]
+        w.demand[i] = torque + w.tau[i] - a.C[i] - a.G[i]
     xdot = np.empty(6)
-    xdot[:3] = qd
-    xdot[3:] = solve3(M, tau - C - G)
+    xdot[:3] = w.qd
+    solve3_into(a.M, w.demand, xdot[3:])
     return xdot

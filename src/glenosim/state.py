@@ -1,61 +1,113 @@
 """Everything the dynamics needs at one state (q, qd): bone poses, muscle paths, B, M, C, G.
 
-Compiled kernels over :class:`glenosim.system.SystemArrays`.
+Compiled kernels over :class:`glenosim.system.SystemArrays`.  :func:`state_terms_into` fills a
+:class:`StateBuffers` (scratch arrays prepared once, overwritten on every call, never read before written), so
+the stage loop allocates nothing; :func:`state_terms` returns fresh arrays, for reporting and tests.
 """
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from .dynamics.kernels import generalized_muscle_matrix, mass_matrix_and_bias
+from .dynamics.kernels import generalized_muscle_matrix_into, mass_matrix_and_bias_into
 from .geometry.paths import muscle_geometry
 from .kinematics.girdle import shoulder_pose
-from .kinematics.rotations import partial_angular_velocities
+from .kinematics.rotations import partial_angular_velocities_tuple
+
+
+class StateBuffers(NamedTuple):
+    """Scratch outputs of :func:`state_terms_into` for n muscles (SI units, thorax frame unless named)."""
+
+    body_R: np.ndarray  # (4, 3, 3) body-to-thorax rotations
+    body_origin: np.ndarray  # (4, 3) body origins, m
+    J: np.ndarray  # (3, 3) GH centre Jacobian, m/rad
+    bias: np.ndarray  # (3,) GH centre bias acceleration Jdot qd, m/s^2
+    length: np.ndarray  # (n,) path lengths, m
+    arm: np.ndarray  # (n, 3) GH moment-arm vectors per newton, m
+    point: np.ndarray  # (n, 3) first humerus-fixed path points, m
+    direction: np.ndarray  # (n, 3) unit pull directions at those points
+    status: np.ndarray  # (n,) int64 wrap status codes
+    B: np.ndarray  # (3, n) generalized muscle matrix, m
+    M: np.ndarray  # (3, 3) mass matrix, kg m^2
+    C: np.ndarray  # (3,) velocity term, N m
+    G: np.ndarray  # (3,) gravity term, N m
+
+
+@njit(cache=True)
+def state_buffers(n_muscles):
+    """Fresh :class:`StateBuffers` for ``n_muscles``."""
+    n = n_muscles
+    return StateBuffers(
+        np.empty((4, 3, 3)), np.empty((4, 3)), np.empty((3, 3)), np.empty(3), np.empty(n), np.empty((n, 3)),
+        np.empty((n, 3)), np.empty((n, 3)), np.empty(n, dtype=np.int64), np.empty((3, n)), np.empty((3, 3)),
+        np.empty(3), np.empty(3),
+    )
+
+
+@njit(cache=True)
+def state_terms_into(sys, q, qd, out):
+    """Fill ``out`` (:class:`StateBuffers`) at state (q rad, qd rad/s); returns the number of failed muscle
+    wraps.  No allocation."""
+    shoulder_pose(sys.kin, q, qd, out.body_R, out.body_origin, out.J, out.bias)
+    muscle_geometry(out.body_R, out.body_origin, sys.muscles, out.length, out.arm, out.point, out.direction,
+                    out.status)
+    E = partial_angular_velocities_tuple(q)
+    generalized_muscle_matrix_into(E, out.J, out.body_origin[3], out.point, out.direction, out.B)
+    mass_matrix_and_bias_into(q, qd, sys.mass, sys.com, sys.inertia_com, sys.gravity, out.J, out.bias, out.M,
+                              out.C, out.G)
+    failures = 0
+    for j in range(out.status.shape[0]):
+        if out.status[j] < 0:
+            failures += 1
+    return failures
 
 
 @njit(cache=True)
 def state_terms(sys, q, qd):
-    """Moment-arm matrix B (3 x n), M, C, G and the number of failed muscle wraps at state (q, qd).
+    """Moment-arm matrix B (3 x n), M, C, G and the number of failed muscle wraps at state (q, qd), in new arrays.
 
     Also returns the muscle lengths (n,), the first humerus-fixed path points and pull directions (n, 3,
     thorax frame) and the bone poses, for reporting.
     """
-    n = sys.muscles.point_body.shape[0]
-    body_R = np.empty((4, 3, 3))
-    body_origin = np.empty((4, 3))
-    J = np.empty((3, 3))
-    bias = np.empty(3)
-    shoulder_pose(sys.kin, q, qd, body_R, body_origin, J, bias)
-    length = np.empty(n)
-    arm = np.empty((n, 3))
-    point = np.empty((n, 3))
-    direction = np.empty((n, 3))
-    status = np.empty(n, dtype=np.int64)
-    muscle_geometry(body_R, body_origin, sys.muscles, length, arm, point, direction, status)
-    E = partial_angular_velocities(q)
-    B = generalized_muscle_matrix(E, J, body_origin[3], point, direction)
-    M, C, G = mass_matrix_and_bias(q, qd, sys.mass, sys.com, sys.inertia_com, sys.gravity, J, bias)
-    failures = 0
-    for j in range(n):
-        if status[j] < 0:
-            failures += 1
-    return B, M, C, G, failures, length, point, direction, body_R, body_origin, J, bias
+    out = state_buffers(sys.muscles.point_body.shape[0])
+    failures = state_terms_into(sys, q, qd, out)
+    return (out.B, out.M, out.C, out.G, failures, out.length, out.point, out.direction, out.body_R,
+            out.body_origin, out.J, out.bias)
 
 
 MIN_RELATIVE_DET = 1e-12  # det(M) / max|M|^3 below this: M is singular (gimbal lock) for the solve
 
 
 @njit(cache=True)
-def solve3(M, b):
-    """``M^-1 b`` for a 3 x 3 matrix by Cramer's rule; NaN (never an exception) when M is singular or not finite,
-    so that the integrator reports the state as non-finite with its time and coordinate."""
-    out = np.empty(3)
-    scale = np.abs(M).max()
-    det = np.linalg.det(M) if np.all(np.isfinite(M)) else np.nan
+def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):
+    return a00 * (a11 * a22 - a12 * a21) - a01 * (a10 * a22 - a12 * a20) + a02 * (a10 * a21 - a11 * a20)
+
+
+@njit(cache=True)
+def solve3_into(M, b, out):
+    """``out = M^-1 b`` for a 3 x 3 matrix by Cramer's rule (cofactor determinants); NaN (never an exception)
+    when M is singular or not finite, so that the integrator reports the state as non-finite with its time and
+    coordinate.  No allocation."""
+    scale = 0.0
+    finite = True
+    for i in range(3):
+        for j in range(3):
+            finite = finite and np.isfinite(M[i, j])
+            scale = max(scale, abs(M[i, j]))
+    det = _det3(M[0, 0], M[0, 1], M[0, 2], M[1, 0], M[1, 1], M[1, 2], M[2, 0], M[2, 1], M[2, 2]) if finite \
+        else np.nan
     if not (scale > 0 and abs(det) > MIN_RELATIVE_DET * scale**3):
         out[:] = np.nan
-        return out
-    for k in range(3):
-        Mk = M.copy()
-        Mk[:, k] = b
-        out[k] = np.linalg.det(Mk) / det
+        return
+    out[0] = _det3(b[0], M[0, 1], M[0, 2], b[1], M[1, 1], M[1, 2], b[2], M[2, 1], M[2, 2]) / det
+    out[1] = _det3(M[0, 0], b[0], M[0, 2], M[1, 0], b[1], M[1, 2], M[2, 0], b[2], M[2, 2]) / det
+    out[2] = _det3(M[0, 0], M[0, 1], b[0], M[1, 0], M[1, 1], b[1], M[2, 0], M[2, 1], b[2]) / det
+
+
+@njit(cache=True)
+def solve3(M, b):
+    """:func:`solve3_into` into a new array."""
+    out = np.empty(3)
+    solve3_into(M, b, out)
     return out

@@ -1,7 +1,9 @@
 """The closed-loop shoulder system as compiled arrays: model, hand load, load-sharing settings and motion.
 
 ``SystemArrays`` bundles everything the compiled plant and controller read; it is prepared once from a Model
-and never changes during a run.  State ``x = (q, qd)`` (rad, rad/s; coordinates flexion, abduction,
+and never changes during a run, except for its :class:`Workspace`: scratch arrays that the compiled plant and
+controller overwrite on every call before reading them (so both stay pure functions of their arguments, and
+the stage loop allocates nothing).  One SystemArrays serves one thread at a time.  State ``x = (q, qd)`` (rad, rad/s; coordinates flexion, abduction,
 external_rotation).  Control ``u`` (see :data:`CONTROL_LAYOUT`) holds the muscle forces of the feedforward and
 feedback parts (N), their reserve torques (N m, generalized) and bookkeeping flags.
 """
@@ -14,9 +16,41 @@ from .dynamics.kernels import lump_point_load
 from .geometry.arrays import MuscleArrays
 from .kinematics.girdle import KinematicsArrays, kinematics_arrays
 from .model.spec import Model
+from .state import StateBuffers, state_buffers
 
 CONTROLLER_FF, CONTROLLER_FF_FB, CONTROLLER_FF_FB_SINGLE_QP = 0, 1, 2
 CONTROLLER_CODES = {"ff": CONTROLLER_FF, "ff+fb": CONTROLLER_FF_FB, "ff+fb-single": CONTROLLER_FF_FB_SINGLE_QP}
+
+
+class Workspace(NamedTuple):
+    """Scratch arrays of the plant and controller (contents meaningless between calls)."""
+
+    desired: StateBuffers  # state terms along the desired motion (feedforward)
+    actual: StateBuffers  # state terms at the actual state (feedback, plant)
+    q_d: np.ndarray  # (3,) desired coordinates, rad
+    qd_d: np.ndarray  # (3,) rad/s
+    qdd_d: np.ndarray  # (3,) rad/s^2
+    q: np.ndarray  # (3,) actual coordinates, rad
+    qd: np.ndarray  # (3,) rad/s
+    v: np.ndarray  # (3,) commanded acceleration of the feedback, rad/s^2
+    demand: np.ndarray  # (3,) generalized force asked of the QP, N m
+    tau: np.ndarray  # (3,) net generalized force on the arm, N m
+    force_ff: np.ndarray  # (n,) N
+    reserve_ff: np.ndarray  # (3,) N m
+    force_fb: np.ndarray  # (n,) N
+    reserve_fb: np.ndarray  # (3,) N m
+    force: np.ndarray  # (n,) total muscle force, N
+    lo: np.ndarray  # (n,) QP force bounds, N
+    hi: np.ndarray  # (n,) N
+    lam: np.ndarray  # (3,) QP multipliers (reset to a cold start on every solve)
+
+
+def workspace(n_muscles: int) -> Workspace:
+    """Fresh :class:`Workspace` for ``n_muscles``."""
+    n = n_muscles
+    return Workspace(state_buffers(n), state_buffers(n), *(np.empty(3) for _ in range(8)),
+                     np.empty(n), np.empty(3), np.empty(n), np.empty(3), *(np.empty(n) for _ in range(3)),
+                     np.empty(3))
 
 
 class SystemArrays(NamedTuple):
@@ -37,6 +71,7 @@ class SystemArrays(NamedTuple):
     gain: float  # feedback lambda, 1/s
     controller: int  # CONTROLLER_* code
     feedforward_in_plant: bool  # True: the feedforward is evaluated at every stage, only the feedback is held
+    work: Workspace  # scratch, see the module docstring
 
 
 def control_size(n_muscles: int) -> int:
@@ -79,4 +114,5 @@ def build_system(model: Model, motion_knots, motion_coeffs, *, controller: str =
         gain=float(gain),
         controller=CONTROLLER_CODES[controller],
         feedforward_in_plant=bool(feedforward_in_plant),
+        work=workspace(n),
     )

@@ -7,15 +7,41 @@ gives F_fb with B(q) F_fb + r_fb = M(q) V + C(q, qd) + G(q) - B(q) F_ff - r_ff a
 so that the actual arm gets qdd = V and the error obeys e'' + 2 lambda e' + lambda^2 e = 0 (critically damped).
 Single QP (``ff+fb-single``, what OpenSim CMC does): one QP on the total force, B(q) F + r = M V + C + G;
 F_fb is reported as F - F_ff.
+
+Every QP starts cold (zero multipliers), so the result never depends on an earlier call.  Intermediate values
+live in ``sys.work`` (:class:`glenosim.system.Workspace`), overwritten on every call; only the returned control
+vector is allocated.
 """
 
 import numpy as np
 from numba import njit
 
-from ..state import state_terms
+from ..state import state_terms_into
 from ..system import CONTROLLER_FF, CONTROLLER_FF_FB_SINGLE_QP
 from .qp import solve_load_sharing
 from .reference import evaluate
+
+
+@njit(cache=True)
+def _demand(M, qdd, C, G, out):
+    """``out = M qdd + C + G`` (N m)."""
+    for i in range(3):
+        out[i] = M[i, 0] * qdd[0] + M[i, 1] * qdd[1] + M[i, 2] * qdd[2] + C[i] + G[i]
+
+
+@njit(cache=True)
+def feedforward_into(t, sys):
+    """Feedforward at time t (s) into ``sys.work``: q_d, qd_d, qdd_d (rad, rad/s, rad/s^2), force_ff (N) and
+    reserve_ff (N m).  Returns ``(qp_status, wrap_failures)``.  No allocation."""
+    w = sys.work
+    evaluate(sys.motion_knots, sys.motion_coeffs, t, w.q_d, w.qd_d, w.qdd_d)
+    fail_d = state_terms_into(sys, w.q_d, w.qd_d, w.desired)
+    d = w.desired
+    _demand(d.M, w.qdd_d, d.C, d.G, w.demand)
+    w.lam[:] = 0.0
+    status, _ = solve_load_sharing(d.B, w.demand, sys.weights, sys.force_min, sys.force_max, sys.reserve_weight,
+                                   w.lam, w.force_ff, w.reserve_ff)
+    return status, fail_d
 
 
 @njit(cache=True)
@@ -24,13 +50,9 @@ def feedforward(t, sys, force_out, reserve_out):
 
     Returns ``(qp_status, wrap_failures)``.  Depends on t only, so it can be scheduled in advance.
     """
-    q_d, qd_d, qdd_d = np.empty(3), np.empty(3), np.empty(3)
-    evaluate(sys.motion_knots, sys.motion_coeffs, t, q_d, qd_d, qdd_d)
-    B_d, M_d, C_d, G_d, fail_d, _, _, _, _, _, _, _ = state_terms(sys, q_d, qd_d)
-    demand = M_d @ qdd_d + C_d + G_d
-    lam = np.zeros(3)
-    status, _ = solve_load_sharing(B_d, demand, sys.weights, sys.force_min, sys.force_max, sys.reserve_weight,
-                                   lam, force_out, reserve_out)
+    status, fail_d = feedforward_into(t, sys)
+    force_out[:] = sys.work.force_ff
+    reserve_out[:] = sys.work.reserve_ff
     return status, fail_d
 
 
@@ -38,39 +60,45 @@ def feedforward(t, sys, force_out, reserve_out):
 def controller(t, x, sys):
     """Control vector u (layout :func:`glenosim.system.control_layout`) at time t (s) and state x."""
     n = sys.muscles.point_body.shape[0]
+    w = sys.work
     u = np.zeros(2 * n + 9)
-    q_d, qd_d, qdd_d = np.empty(3), np.empty(3), np.empty(3)
-    evaluate(sys.motion_knots, sys.motion_coeffs, t, q_d, qd_d, qdd_d)
-    force_ff = np.empty(n)
-    reserve_ff = np.empty(3)
-    status_ff, fail_d = feedforward(t, sys, force_ff, reserve_ff)
-    u[:n] = force_ff
-    u[2 * n:2 * n + 3] = reserve_ff
+    status_ff, fail_d = feedforward_into(t, sys)
+    u[:n] = w.force_ff
+    u[2 * n:2 * n + 3] = w.reserve_ff
     u[2 * n + 6] = status_ff
     u[2 * n + 8] = fail_d
     if sys.controller == CONTROLLER_FF:
         return u
-    q = x[:3].copy()
-    qd = x[3:].copy()
-    B, M, C, G, fail, _, _, _, _, _, _, _ = state_terms(sys, q, qd)
-    e = q - q_d
-    e_dot = qd - qd_d
-    v = qdd_d - 2.0 * sys.gain * e_dot - sys.gain**2 * e
-    demand_fb = M @ v + C + G
-    force_fb = np.empty(n)
-    reserve_fb = np.empty(3)
-    lam = np.zeros(3)
+    for i in range(3):
+        w.q[i] = x[i]
+        w.qd[i] = x[3 + i]
+    a = w.actual
+    fail = state_terms_into(sys, w.q, w.qd, a)
+    gain = sys.gain
+    for i in range(3):  # v = qdd_d - 2 lambda e_dot - lambda^2 e
+        w.v[i] = w.qdd_d[i] - 2.0 * gain * (w.qd[i] - w.qd_d[i]) - gain**2 * (w.q[i] - w.q_d[i])
+    _demand(a.M, w.v, a.C, a.G, w.demand)
+    w.lam[:] = 0.0
     if sys.controller == CONTROLLER_FF_FB_SINGLE_QP:
-        status_fb, _ = solve_load_sharing(B, demand_fb, sys.weights, sys.force_min, sys.force_max,
-                                          sys.reserve_weight, lam, force_fb, reserve_fb)
-        u[n:2 * n] = force_fb - force_ff
-        u[2 * n + 3:2 * n + 6] = reserve_fb - reserve_ff
+        status_fb, _ = solve_load_sharing(a.B, w.demand, sys.weights, sys.force_min, sys.force_max,
+                                          sys.reserve_weight, w.lam, w.force_fb, w.reserve_fb)
+        for j in range(n):
+            u[n + j] = w.force_fb[j] - w.force_ff[j]
+        for i in range(3):
+            u[2 * n + 3 + i] = w.reserve_fb[i] - w.reserve_ff[i]
     else:
-        demand_fb -= B @ force_ff + reserve_ff
-        status_fb, _ = solve_load_sharing(B, demand_fb, sys.weights, sys.force_min - force_ff,
-                                          sys.force_max - force_ff, sys.reserve_weight, lam, force_fb, reserve_fb)
-        u[n:2 * n] = force_fb
-        u[2 * n + 3:2 * n + 6] = reserve_fb
+        for i in range(3):
+            torque_ff = 0.0
+            for j in range(n):
+                torque_ff += a.B[i, j] * w.force_ff[j]
+            w.demand[i] -= torque_ff + w.reserve_ff[i]
+        for j in range(n):
+            w.lo[j] = sys.force_min[j] - w.force_ff[j]
+            w.hi[j] = sys.force_max[j] - w.force_ff[j]
+        status_fb, _ = solve_load_sharing(a.B, w.demand, sys.weights, w.lo, w.hi, sys.reserve_weight, w.lam,
+                                          w.force_fb, w.reserve_fb)
+        u[n:2 * n] = w.force_fb
+        u[2 * n + 3:2 * n + 6] = w.reserve_fb
     u[2 * n + 7] = status_fb
     u[2 * n + 8] = fail_d + fail
     return u

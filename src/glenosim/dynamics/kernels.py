@@ -187,9 +187,16 @@ def generalized_muscle_matrix(E, gh_jacobian, gh_centre, points, directions):
     This is the pull on the humerus only.  Where the rope's other end (or an obstacle it presses on) moves
     with the scapula, that end's partial velocities add their own term; the whole is ``-dL/dq`` of the path.
     """
-    n = points.shape[0]
-    B = np.empty((3, n))
-    for j in range(n):
+    B = np.empty((3, points.shape[0]))
+    generalized_muscle_matrix_into(E, gh_jacobian, gh_centre, points, directions, B)
+    return B
+
+
+@njit(cache=True)
+def generalized_muscle_matrix_into(E, gh_jacobian, gh_centre, points, directions, B):
+    """:func:`generalized_muscle_matrix` written into ``B`` (3, n); ``E`` an array or a tuple matrix (rows).
+    No allocation."""
+    for j in range(points.shape[0]):
         rx = points[j, 0] - gh_centre[0]
         ry = points[j, 1] - gh_centre[1]
         rz = points[j, 2] - gh_centre[2]
@@ -201,10 +208,9 @@ def generalized_muscle_matrix(E, gh_jacobian, gh_centre, points, directions):
         mz = rx * ny - ry * nx
         for i in range(3):
             B[i, j] = (
-                E[0, i] * mx + E[1, i] * my + E[2, i] * mz
+                E[0][i] * mx + E[1][i] * my + E[2][i] * mz
                 + gh_jacobian[0, i] * nx + gh_jacobian[1, i] * ny + gh_jacobian[2, i] * nz
             )
-    return B
 
 
 @njit(cache=True)
