@@ -23,7 +23,7 @@ from .control.controllers import controller as controller_kernel
 from .control.qp import DEFAULT_RESERVE_WEIGHT, QP_OK
 from .control.reference import Reference, paper_motion, read_motion
 from .dynamics.kernels import joint_reaction
-from .errors import InputError
+from .errors import InputError, ModelFileError
 from .integrate.solve import Status, integrate_adaptive, integrate_fixed
 from .integrate.tableau import DOPRI54, RKF45
 from .kinematics.rotations import COORDINATE_NAMES
@@ -138,12 +138,17 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
     settings = settings or Settings()
     settings.check()
     model = model if isinstance(model, Model) else load_model(model)
+    _check_output_names(model)
     reference = _motion(motion, model)
     duration = settings.duration if settings.duration is not None else reference.duration
     reference.check_duration(duration)
-    sys = build_system(model, reference.knots, reference.coeffs, controller=settings.controller, gain=settings.gain,
-                       hand_load=settings.hand_load, reserve_weight=settings.reserve_weight,
-                       feedforward_in_plant=settings.mode == "zoh-feedback")
+    try:
+        sys = build_system(model, reference.knots, reference.coeffs, controller=settings.controller,
+                           gain=settings.gain, hand_load=settings.hand_load, reserve_weight=settings.reserve_weight,
+                           feedforward_in_plant=settings.mode == "zoh-feedback")
+    except np.linalg.LinAlgError as exc:  # the girdle rhythm's spline fit is the only solve in the set-up
+        raise ModelFileError(f"{model.path}: rhythm", "a rhythm table that determines its spline fit",
+                             f"a singular fit ({exc})") from None
     tableau = INTEGRATORS[settings.integrator]
     sample_period = settings.sample_period if settings.mode != "continuous" else None
     output_step = settings.output_step
@@ -205,6 +210,22 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
     counters["wall_time_s"] = wall
     return _assemble(model, reference, sys, settings, t, xs, us, status, message, counters,
                      motion_sha256=_file_sha256(motion))
+
+
+def _check_output_names(model: Model) -> None:
+    """Refuse, before simulating, muscle names whose output columns would clash (e.g. ``joint`` with the joint
+    force magnitude ``joint_force_N``, ``SUPRA_ff`` with SUPRA's feedforward part): an empty Result checks them."""
+    n = model.n_muscles
+    empty = {name: np.zeros((0, 3)) for name in ("q", "qd", "q_desired", "qd_desired", "reserve",
+                                                 "joint_force_thorax", "joint_force_scapula")}
+    try:
+        Result(time=np.zeros(0), coordinate_names=COORDINATE_NAMES, muscle_names=model.muscle_names,
+               force_ff=np.zeros((0, n)), force_fb=np.zeros((0, n)), muscle_length=np.zeros((0, n)),
+               joint_force_angle=np.zeros(0), body_weight_N=1.0, status="ok", message="", counters={},
+               settings={}, provenance={}, **empty)
+    except ValueError as exc:
+        raise ModelFileError(f"{model.path}: muscles", "muscle names that give distinct output columns",
+                             str(exc)) from None
 
 
 def _file_sha256(motion) -> str | None:

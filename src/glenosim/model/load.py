@@ -9,6 +9,7 @@ that span the GH joint); any other argument is a path to a model file.
 
 import hashlib
 import math
+import re
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -44,6 +45,8 @@ FORCE_RANGE_N = (1.0, 1e4)
 ARM_MASS_RANGE_KG = (0.5, 20.0)
 BODY_MASS_RANGE_KG = (10.0, 300.0)
 INERTIA_MAX_KG_M2 = 2.0
+GRAVITY_RANGE_M_PER_S2 = (1.0, 30.0)  # |g|: the Moon's 1.6 to well above the Earth's 9.81
+MUSCLE_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")  # a name that labels output columns (.sto, .csv)
 
 
 def shipped_model_path(name: str) -> Path:
@@ -161,7 +164,7 @@ class _Reader:
             ("description", "source"),
         )
         version = top["schema_version"]
-        if version != SCHEMA_VERSION:
+        if isinstance(version, bool) or version != SCHEMA_VERSION:
             self.fail("schema_version", f"{SCHEMA_VERSION} (the version this glenosim reads)", repr(version))
         source = top.get("source", {})
         self.table(source, "source", (), tuple(source) if isinstance(source, dict) else ())
@@ -176,7 +179,7 @@ class _Reader:
             path=self.file,
             sha256=sha256,
             body_mass=self.number(top, "body_mass_kg", "", *BODY_MASS_RANGE_KG, unit="kg", positive=True),
-            gravity=self.array(top, "gravity_m_per_s2", "", (3,), max_abs=30.0, unit="m/s^2"),
+            gravity=self.gravity(top),
             gh_centre=self.string(top, "gh_centre", "", (GH_MOVES_WITH_SCAPULA, GH_FIXED_IN_THORAX)),
             bodies=bodies,
             arm=self.arm(top["arm"]),
@@ -184,6 +187,15 @@ class _Reader:
             glenoid=self.glenoid(top["glenoid"]),
             muscles=muscles,
         )
+
+    def gravity(self, d: dict) -> np.ndarray:
+        g = self.array(d, "gravity_m_per_s2", "", (3,), max_abs=GRAVITY_RANGE_M_PER_S2[1], unit="m/s^2")
+        magnitude = float(np.linalg.norm(g))
+        if not GRAVITY_RANGE_M_PER_S2[0] <= magnitude <= GRAVITY_RANGE_M_PER_S2[1]:
+            low, high = GRAVITY_RANGE_M_PER_S2
+            self.fail("gravity_m_per_s2", f"a magnitude between {low:g} and {high:g} m/s^2 (joint forces are "
+                      "reported in body weights)", f"{magnitude:g} m/s^2")
+        return g
 
     def bodies(self, d) -> dict[str, Body]:
         self.table(d, "bodies", BODY_NAMES)
@@ -252,6 +264,10 @@ class _Reader:
                 i = int(np.argmax(steps <= 0))
                 self.fail(f"rhythm.elevation_rad[{i + 1}]", "strictly increasing elevations",
                           f"{elev[i + 1]:g} after {elev[i]:g}")
+            if steps.max() > spacing:
+                i = int(np.argmax(steps))
+                self.fail(f"rhythm.elevation_rad[{i + 1}]", f"samples at most knot_spacing_rad = {spacing:g} apart "
+                          "(every interval of the rhythm spline needs data)", f"a gap of {steps[i]:g} rad")
             clav = self.array(r, "clavicle_angles_rad", "rhythm", (n, 3), 2 * math.pi, "rad")
             scap = self.array(r, "scapula_angles_rad", "rhythm", (n, 3), 2 * math.pi, "rad")
             if elev[-1] - elev[0] < 2 * spacing:
@@ -286,6 +302,9 @@ class _Reader:
         out = []
         for name, m in d.items():
             path = f"muscles.{name}"
+            if not MUSCLE_NAME.fullmatch(name):
+                self.fail(path, "a muscle name of letters, digits and _ starting with a letter (it labels output "
+                          "columns)", repr(name))
             self.table(m, path, ("pcsa_m2", "max_force_N", "origin", "insertion"),
                        ("description", "note", "via_a", "via_b", "obstacle"))
             origin = self.point(m["origin"], f"{path}.origin", bodies)
