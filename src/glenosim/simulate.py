@@ -111,12 +111,12 @@ def _check_number(name, value, expected, *, low=None, positive=False, optional=F
         raise InputError(name, expected, repr(value))
 
 
-def _motion(motion, model: Model) -> Reference:
+def _motion(motion, model: Model, duration: float | None) -> Reference:
     if motion is None:
         return paper_motion()
     if isinstance(motion, Reference):
         return motion
-    return read_motion(motion, max_elevation=model.rhythm.max_elevation)
+    return read_motion(motion, max_elevation=model.rhythm.max_elevation, t_final=duration)
 
 
 def _chunk_edges(t_end: float, output_step: float, sample_period: float | None, step: float | None) -> np.ndarray:
@@ -139,7 +139,7 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
     settings.check()
     model = model if isinstance(model, Model) else load_model(model)
     _check_output_names(model)
-    reference = _motion(motion, model)
+    reference = _motion(motion, model, settings.duration)
     duration = settings.duration if settings.duration is not None else reference.duration
     reference.check_duration(duration)
     try:
