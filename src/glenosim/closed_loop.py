@@ -4,7 +4,7 @@
 With ``sys.feedforward_in_plant`` (zero-order hold of the feedback only) the feedforward part of ``u`` is
 replaced by the feedforward at the stage time ``t`` (it depends on time only, a schedule known in advance), and
 the total force F_ff(t) + F_fb,held is clipped to the muscles' bounds.  Intermediate values live in
-``sys.work`` (overwritten on every call); only the returned derivative is allocated.
+the system's :class:`~glenosim.system.Workspace` (overwritten on every call); only the returned derivative is allocated.
 """
 
 import numpy as np
@@ -12,13 +12,14 @@ from numba import njit
 
 from .control.controllers import feedforward_into
 from .state import solve3_into, state_terms_into
+from .system import workspace_views
 
 
 @njit(cache=True)
 def plant(t, x, u, sys):
     """State derivative: qdd = M^-1 (B (F_ff + F_fb) + reserves - C - G)."""
     n = sys.muscles.point_body.shape[0]
-    w = sys.work
+    w = workspace_views(sys)
     if sys.feedforward_in_plant:
         feedforward_into(t, sys)
         for j in range(n):

@@ -2,7 +2,7 @@
 
 Compiled kernels over :class:`glenosim.system.SystemArrays`.  :func:`state_terms_into` fills a
 :class:`StateBuffers` (scratch arrays prepared once, overwritten on every call, never read before written), so
-the stage loop allocates nothing; :func:`state_terms` returns fresh arrays, for reporting and tests.
+the stage loop allocates nothing (:func:`state_views` lays them out in one flat array); :func:`state_terms` returns fresh arrays, for reporting and tests.
 """
 
 from typing import NamedTuple
@@ -37,12 +37,44 @@ class StateBuffers(NamedTuple):
 @njit(cache=True)
 def state_buffers(n_muscles):
     """Fresh :class:`StateBuffers` for ``n_muscles``."""
-    n = n_muscles
-    return StateBuffers(
-        np.empty((4, 3, 3)), np.empty((4, 3)), np.empty((3, 3)), np.empty(3), np.empty(n), np.empty((n, 3)),
-        np.empty((n, 3)), np.empty((n, 3)), np.empty(n, dtype=np.int64), np.empty((3, n)), np.empty((3, 3)),
-        np.empty(3), np.empty(3),
-    )
+    real = np.empty(state_buffers_size(n_muscles))
+    return state_views(real, 0, np.empty(n_muscles, dtype=np.int64))[0]
+
+
+@njit(cache=True)
+def state_buffers_size(n_muscles):
+    """Number of float64 entries :func:`state_views` takes for ``n_muscles``."""
+    return 75 + 13 * n_muscles
+
+
+@njit(cache=True)
+def take(real, offset, size):
+    """``(real[offset:offset + size], offset + size)``: a view, and where the next one starts."""
+    return real[offset:offset + size], offset + size
+
+
+@njit(cache=True)
+def state_views(real, offset, status):
+    """:class:`StateBuffers` as views of the float64 array ``real`` from ``offset`` on (see
+    :func:`state_buffers_size`) and of the int64 array ``status`` (n,).  Returns ``(buffers, next_offset)``.
+    No allocation."""
+    n = status.shape[0]
+    body_R, o = take(real, offset, 36)
+    body_origin, o = take(real, o, 12)
+    J, o = take(real, o, 9)
+    bias, o = take(real, o, 3)
+    length, o = take(real, o, n)
+    arm, o = take(real, o, 3 * n)
+    point, o = take(real, o, 3 * n)
+    direction, o = take(real, o, 3 * n)
+    B, o = take(real, o, 3 * n)
+    M, o = take(real, o, 9)
+    C, o = take(real, o, 3)
+    G, o = take(real, o, 3)
+    buffers = StateBuffers(body_R.reshape((4, 3, 3)), body_origin.reshape((4, 3)), J.reshape((3, 3)), bias, length,
+                           arm.reshape((n, 3)), point.reshape((n, 3)), direction.reshape((n, 3)), status,
+                           B.reshape((3, n)), M.reshape((3, 3)), C, G)
+    return buffers, o
 
 
 @njit(cache=True)

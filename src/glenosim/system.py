@@ -3,7 +3,9 @@
 ``SystemArrays`` bundles everything the compiled plant and controller read; it is prepared once from a Model
 and never changes during a run, except for its :class:`Workspace`: scratch arrays that the compiled plant and
 controller overwrite on every call before reading them (so both stay pure functions of their arguments, and
-the stage loop allocates nothing).  One SystemArrays serves one thread at a time.  State ``x = (q, qd)`` (rad, rad/s; coordinates flexion, abduction,
+the stage loop allocates nothing).  The scratch is two flat arrays (:class:`WorkArrays`; few arrays keep the
+per-call type check of the system cheap), viewed by name through :func:`workspace_views`.  One SystemArrays
+serves one thread at a time.  State ``x = (q, qd)`` (rad, rad/s; coordinates flexion, abduction,
 external_rotation).  Control ``u`` (see :data:`CONTROL_LAYOUT`) holds the muscle forces of the feedforward and
 feedback parts (N), their reserve torques (N m, generalized) and bookkeeping flags.
 """
@@ -16,7 +18,9 @@ from .dynamics.kernels import lump_point_load
 from .geometry.arrays import MuscleArrays
 from .kinematics.girdle import KinematicsArrays, kinematics_arrays
 from .model.spec import Model
-from .state import StateBuffers, state_buffers
+from numba import njit
+
+from .state import StateBuffers, state_buffers_size, state_views, take
 
 CONTROLLER_FF, CONTROLLER_FF_FB, CONTROLLER_FF_FB_SINGLE_QP = 0, 1, 2
 CONTROLLER_CODES = {"ff": CONTROLLER_FF, "ff+fb": CONTROLLER_FF_FB, "ff+fb-single": CONTROLLER_FF_FB_SINGLE_QP}
@@ -45,12 +49,44 @@ class Workspace(NamedTuple):
     lam: np.ndarray  # (3,) QP multipliers (reset to a cold start on every solve)
 
 
-def workspace(n_muscles: int) -> Workspace:
-    """Fresh :class:`Workspace` for ``n_muscles``."""
+class WorkArrays(NamedTuple):
+    """Storage of the :class:`Workspace` for n muscles."""
+
+    real: np.ndarray  # float64, 2 * state_buffers_size(n) + 27 + 6 n
+    status: np.ndarray  # int64 (2, n): wrap status of the desired and the actual state
+
+
+def work_arrays(n_muscles: int) -> WorkArrays:
+    """Fresh :class:`WorkArrays` for ``n_muscles``."""
     n = n_muscles
-    return Workspace(state_buffers(n), state_buffers(n), *(np.empty(3) for _ in range(8)),
-                     np.empty(n), np.empty(3), np.empty(n), np.empty(3), *(np.empty(n) for _ in range(3)),
-                     np.empty(3))
+    return WorkArrays(np.zeros(2 * state_buffers_size(n) + 27 + 6 * n), np.zeros((2, n), dtype=np.int64))
+
+
+@njit(cache=True)
+def workspace_views(sys):
+    """The :class:`Workspace` of ``sys`` as named views of ``sys.work`` (no allocation)."""
+    real, status = sys.work.real, sys.work.status
+    n = status.shape[1]
+    desired, o = state_views(real, 0, status[0])
+    actual, o = state_views(real, o, status[1])
+    q_d, o = take(real, o, 3)
+    qd_d, o = take(real, o, 3)
+    qdd_d, o = take(real, o, 3)
+    q, o = take(real, o, 3)
+    qd, o = take(real, o, 3)
+    v, o = take(real, o, 3)
+    demand, o = take(real, o, 3)
+    tau, o = take(real, o, 3)
+    force_ff, o = take(real, o, n)
+    reserve_ff, o = take(real, o, 3)
+    force_fb, o = take(real, o, n)
+    reserve_fb, o = take(real, o, 3)
+    force, o = take(real, o, n)
+    lo, o = take(real, o, n)
+    hi, o = take(real, o, n)
+    lam, o = take(real, o, 3)
+    return Workspace(desired, actual, q_d, qd_d, qdd_d, q, qd, v, demand, tau, force_ff, reserve_ff, force_fb,
+                     reserve_fb, force, lo, hi, lam)
 
 
 class SystemArrays(NamedTuple):
@@ -71,7 +107,7 @@ class SystemArrays(NamedTuple):
     gain: float  # feedback lambda, 1/s
     controller: int  # CONTROLLER_* code
     feedforward_in_plant: bool  # True: the feedforward is evaluated at every stage, only the feedback is held
-    work: Workspace  # scratch, see the module docstring
+    work: WorkArrays  # scratch, see the module docstring
 
 
 def control_size(n_muscles: int) -> int:
@@ -114,5 +150,5 @@ def build_system(model: Model, motion_knots, motion_coeffs, *, controller: str =
         gain=float(gain),
         controller=CONTROLLER_CODES[controller],
         feedforward_in_plant=bool(feedforward_in_plant),
-        work=workspace(n),
+        work=work_arrays(n),
     )

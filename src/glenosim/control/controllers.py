@@ -9,7 +9,7 @@ Single QP (``ff+fb-single``, what OpenSim CMC does): one QP on the total force, 
 F_fb is reported as F - F_ff.
 
 Every QP starts cold (zero multipliers), so the result never depends on an earlier call.  Intermediate values
-live in ``sys.work`` (:class:`glenosim.system.Workspace`), overwritten on every call; only the returned control
+live in the system's scratch (:class:`glenosim.system.Workspace`), overwritten on every call; only the returned control
 vector is allocated.
 """
 
@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from ..state import state_terms_into
-from ..system import CONTROLLER_FF, CONTROLLER_FF_FB_SINGLE_QP
+from ..system import CONTROLLER_FF, CONTROLLER_FF_FB_SINGLE_QP, workspace_views
 from .qp import solve_load_sharing
 from .reference import evaluate
 
@@ -31,9 +31,9 @@ def _demand(M, qdd, C, G, out):
 
 @njit(cache=True)
 def feedforward_into(t, sys):
-    """Feedforward at time t (s) into ``sys.work``: q_d, qd_d, qdd_d (rad, rad/s, rad/s^2), force_ff (N) and
+    """Feedforward at time t (s) into the system's :class:`~glenosim.system.Workspace`: q_d, qd_d, qdd_d (rad, rad/s, rad/s^2), force_ff (N) and
     reserve_ff (N m).  Returns ``(qp_status, wrap_failures)``.  No allocation."""
-    w = sys.work
+    w = workspace_views(sys)
     evaluate(sys.motion_knots, sys.motion_coeffs, t, w.q_d, w.qd_d, w.qdd_d)
     fail_d = state_terms_into(sys, w.q_d, w.qd_d, w.desired)
     d = w.desired
@@ -51,8 +51,9 @@ def feedforward(t, sys, force_out, reserve_out):
     Returns ``(qp_status, wrap_failures)``.  Depends on t only, so it can be scheduled in advance.
     """
     status, fail_d = feedforward_into(t, sys)
-    force_out[:] = sys.work.force_ff
-    reserve_out[:] = sys.work.reserve_ff
+    w = workspace_views(sys)
+    force_out[:] = w.force_ff
+    reserve_out[:] = w.reserve_ff
     return status, fail_d
 
 
@@ -60,7 +61,7 @@ def feedforward(t, sys, force_out, reserve_out):
 def controller(t, x, sys):
     """Control vector u (layout :func:`glenosim.system.control_layout`) at time t (s) and state x."""
     n = sys.muscles.point_body.shape[0]
-    w = sys.work
+    w = workspace_views(sys)
     u = np.zeros(2 * n + 9)
     status_ff, fail_d = feedforward_into(t, sys)
     u[:n] = w.force_ff
