@@ -42,6 +42,7 @@ zoh-feedback: the feedback sampled and held, the feedforward (a function of time
 advance) evaluated at every stage."""
 STATE_LIMIT = np.array([2 * np.pi] * 3 + [200.0] * 3)  # rad, rad/s: beyond this a run has run away
 CHUNK_S = 0.1  # s of simulated time per compiled call (progress bar and interrupt granularity)
+CHUNK_STEPS = 2000  # fixed steps: chunks grow to this many steps (each call costs ~2 ms of set-up)
 RESERVE_THRESHOLD_NM = 1e-3  # N m: reserve torques above this count as reserve use
 MIN_STEP_S = 1e-6  # s: smallest fixed step accepted (a chunk of finer steps would not answer Ctrl-C for minutes)
 MAX_ADAPTIVE_STEPS_PER_CHUNK = 100_000  # accepted steps per CHUNK_S: a mean step of 1 us means the run is grinding
@@ -124,7 +125,8 @@ def _chunk_edges(t_end: float, output_step: float, sample_period: float | None, 
     for period in (sample_period, step):
         if period:
             unit = np.lcm(int(round(unit * 1e9)), int(round(period * 1e9))) / 1e9
-    n = max(1, int(round(CHUNK_S / unit)))
+    chunk = CHUNK_S if step is None else max(CHUNK_S, CHUNK_STEPS * step)
+    n = max(1, int(round(chunk / unit)))
     edges = np.arange(0.0, t_end, n * unit)
     return np.append(edges, t_end)
 
