@@ -1,0 +1,104 @@
+"""The compiled hot path gives the same closed-loop trajectories as its plain-Python source.
+
+Reference: the same plant, controller and fixed-step driver run by the Python interpreter in a subprocess with
+``NUMBA_DISABLE_JIT=1`` (numba then returns the undecorated functions), so every kernel -- pose, muscle paths,
+dynamics, load-sharing QP, scratch workspace, Runge-Kutta stages -- runs as plain Python.  The compiled run goes
+through :func:`glenosim.integrate.solve.integrate_fixed`, the path :func:`glenosim.simulate.simulate` takes.
+Both integrate the paper's motion from a perturbed start so that the feedback has work to do.
+"""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from glenosim.closed_loop import plant
+from glenosim.control.controllers import controller
+from glenosim.control.reference import paper_motion
+from glenosim.integrate.solve import integrate_fixed
+from glenosim.integrate.tableau import RKF45
+from glenosim.model.load import load_model
+from glenosim.system import build_system, control_layout
+
+RELATIVE_TOLERANCE = 1e-12  # of each array's largest magnitude (at least 1 in its unit)
+
+# (controller, mode, step s, duration s, sample period s or None)
+CASES = {
+    "ff+fb": ("ff+fb", "continuous", 0.01, 0.05, None),
+    "ff": ("ff", "continuous", 1e-3, 0.003, None),
+    "ff+fb-single": ("ff+fb-single", "continuous", 0.01, 0.02, None),
+    "zoh-feedback": ("ff+fb", "zoh-feedback", 0.005, 0.02, 0.01),
+}
+START_OFFSET = np.array([0.02, -0.01, 0.03, 0.1, 0.0, -0.1])  # rad, rad/s off the desired start
+
+REFERENCE_SCRIPT = textwrap.dedent(
+    """
+    import json, sys
+    import numpy as np
+    from glenosim.closed_loop import plant
+    from glenosim.control.controllers import controller
+    from glenosim.control.reference import paper_motion
+    from glenosim.integrate import drivers
+    from glenosim.integrate.tableau import RKF45
+    from glenosim.model.load import load_model
+    from glenosim.system import build_system
+
+    assert not hasattr(plant, "py_func"), "numba JIT is not disabled"
+    cases, offset, out = json.loads(sys.argv[1]), np.array(json.loads(sys.argv[2])), sys.argv[3]
+    model, motion = load_model("default"), paper_motion()
+    a, b, _, c = RKF45.arrays()
+    results = {}
+    for name, (ctrl, mode, step, duration, period) in cases.items():
+        sys_ = build_system(model, motion.knots, motion.coeffs, controller=ctrl,
+                            feedforward_in_plant=mode == "zoh-feedback")
+        x0 = np.concatenate(motion(0.0)[:2]) + offset
+        n_steps = int(round(duration / step))
+        per_sample = int(round(period / step)) if period else 0
+        raw = drivers.fixed_kernel(plant, controller, sys_, a, b, c, RKF45.fsal, x0, 0.0, step, n_steps,
+                                   per_sample, np.arange(n_steps + 1), np.full(6, np.inf))
+        results[name + "_x"], results[name + "_u"] = raw[4], raw[5]
+    np.savez(out, **results)
+    """
+)
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reference") / "reference.npz"
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    subprocess.run([sys.executable, "-c", REFERENCE_SCRIPT, json.dumps(CASES), json.dumps(START_OFFSET.tolist()),
+                    str(out)], check=True, env=env, timeout=300)
+    return np.load(out)
+
+
+def _compiled(ctrl, mode, step, duration, period):
+    model, motion = load_model("default"), paper_motion()
+    sys_ = build_system(model, motion.knots, motion.coeffs, controller=ctrl,
+                        feedforward_in_plant=mode == "zoh-feedback")
+    x0 = np.concatenate(motion(0.0)[:2]) + START_OFFSET
+    return integrate_fixed(plant, controller, sys_, x0, (0.0, duration), step, tableau=RKF45,
+                           sample_period=period)
+
+
+def _assert_same(name, compiled, reference):
+    assert compiled.shape == reference.shape, name
+    assert np.all(np.isfinite(reference)), name
+    scale = max(1.0, float(np.abs(reference).max()))
+    diff = float(np.abs(compiled - reference).max())
+    assert diff <= RELATIVE_TOLERANCE * scale, f"{name}: max difference {diff:.3g} (scale {scale:.3g})"
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_compiled_matches_plain_python(case, reference):
+    run = _compiled(*CASES[case])
+    n = load_model("default").n_muscles
+    layout = control_layout(n)
+    _assert_same(f"{case} state", run.x, reference[case + "_x"])
+    u_ref = reference[case + "_u"]
+    for part in ("force_ff", "force_fb", "reserve_ff", "reserve_fb", "qp_status_ff", "qp_status_fb"):
+        _assert_same(f"{case} {part}", run.u[:, layout[part]], u_ref[:, layout[part]])
+    assert not np.array_equal(run.x[0], run.x[-1]), "the run did not move"
