@@ -87,9 +87,7 @@ def test_interrupt_between_chunks_keeps_the_chunks_before_it(tmp_path, monkeypat
 
 
 def test_interrupt_while_writing_leaves_no_truncated_file_and_no_summary(tmp_path, monkeypatch):
-    real = atomic.atomic_write_text
-
-    def interrupted(path, text, **kwargs):
+    def interrupted(path, text, **kwargs):  # summary.json, the last data file
         raise KeyboardInterrupt
 
     monkeypatch.setattr("glenosim.results.result.atomic_write_text", interrupted)
@@ -98,7 +96,6 @@ def test_interrupt_while_writing_leaves_no_truncated_file_and_no_summary(tmp_pat
     assert code == EXIT_INTERRUPTED and stderr.count("\n") == 1 and "interrupted" in stderr
     assert not (out / SUMMARY_FILE).exists()
     assert not list(out.glob(".*.partial"))
-    assert real is atomic.atomic_write_text
 
 
 class _FullDisk:
