@@ -9,6 +9,8 @@ instants, so in fixed-step mode the chunking does not change the result.
 import hashlib
 import math
 import platform
+import signal
+import threading
 import time as wallclock
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -167,8 +169,11 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
     start = wallclock.perf_counter()
     bar = tqdm(total=len(edges) - 1, desc="simulating", unit="chunk", delay=1.0, disable=not progress,
                leave=False)
+    interrupt = _DeferredInterrupt()
     try:
         for k in range(len(edges) - 1):
+            if interrupt.requested:
+                raise KeyboardInterrupt
             t0, t1 = edges[k], edges[k + 1]
             n_out = max(1, int(round((t1 - t0) / output_step)))
             t_eval = np.linspace(t0, t1, n_out + 1)
@@ -204,6 +209,7 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
         reached = float(times[-1][-1]) if times else 0.0
         status, message = "interrupted", f"interrupted by the user; results kept up to t = {reached:.9g} s"
     finally:
+        interrupt.restore()
         bar.close()
     wall = wallclock.perf_counter() - start
     t = np.concatenate(times) if times else np.zeros(0)
@@ -212,6 +218,27 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
     counters["wall_time_s"] = wall
     return _assemble(model, reference, sys, settings, t, xs, us, status, message, counters,
                      motion_sha256=_file_sha256(motion))
+
+
+class _DeferredInterrupt:
+    """While a run goes, the first Ctrl-C (SIGINT) only sets :attr:`requested`, checked between chunks, so that
+    the chunk being computed is kept; a second one raises KeyboardInterrupt at once.  Installed only where
+    Python's own SIGINT handler is in place (main thread; not when SIGINT is ignored or handled by the caller)."""
+
+    def __init__(self):
+        self.requested = False
+        self._installed = (threading.current_thread() is threading.main_thread()
+                           and signal.getsignal(signal.SIGINT) is signal.default_int_handler)
+        if self._installed:
+            signal.signal(signal.SIGINT, self._handle)
+
+    def _handle(self, signum, frame):
+        self.requested = True
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+    def restore(self):
+        if self._installed:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def _check_output_names(model: Model) -> None:

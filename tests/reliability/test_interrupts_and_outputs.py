@@ -86,6 +86,26 @@ def test_interrupt_between_chunks_keeps_the_chunks_before_it(tmp_path, monkeypat
     assert stdout.startswith("*** STATUS INTERRUPTED ***")
 
 
+def test_ctrl_c_during_a_chunk_keeps_that_chunk_and_stops_before_the_next(tmp_path, monkeypatch):
+    """SIGINT arriving while a compiled chunk runs (here: just before it starts) is deferred to the chunk's end."""
+    real = simulate_module.integrate_adaptive
+    calls = []
+
+    def ctrl_c_inside(*args, **kwargs):
+        calls.append(args[4])
+        if len(calls) == 2:
+            signal.raise_signal(signal.SIGINT)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(simulate_module, "integrate_adaptive", ctrl_c_inside)
+    out = tmp_path / "out"
+    code, _, _ = run_cli(["run", "--rtol", "1e-4", "--out", str(out), *SHORT])
+    summary = read_summary(out)
+    assert code == EXIT_INTERRUPTED and summary["status"] == "interrupted"
+    assert len(calls) == 2 and summary["time_end_s"] == pytest.approx(calls[1][1])  # the second chunk is kept
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # and Python's handler is back
+
+
 def test_interrupt_while_writing_leaves_no_truncated_file_and_no_summary(tmp_path, monkeypatch):
     def interrupted(path, text, **kwargs):  # summary.json, the last data file
         raise KeyboardInterrupt
