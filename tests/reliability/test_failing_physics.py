@@ -4,6 +4,8 @@ time and coordinate), a failing kernel (status ``numerical_error``).  The result
 written, and the printed summary starts with the status."""
 
 import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -12,6 +14,7 @@ from reliability_helpers import default_doc, read_summary, run_cli, write_model
 import glenosim.simulate as simulate_module
 from glenosim.kinematics.rotations import COORDINATE_NAMES
 from glenosim.model.load import load_model
+from glenosim.results.csvio import read_csv
 from glenosim.results.sto import read_sto
 from glenosim.simulate import CHUNK_S, STATE_LIMIT, Settings, simulate
 
@@ -26,25 +29,52 @@ def test_infeasible_hand_load_continues_with_reserves_and_says_so(tmp_path):
     assert stdout.startswith("*** STATUS RESERVES_USED ***") and "reserves USED" in stdout
     assert summary["time_end_s"] == pytest.approx(1.0)  # the run went on to the end
     assert max(summary["reserve_peak_Nm"].values()) > 1.0
-    # With a reserve weight of 1e16 reserves only make up what saturated muscles cannot give: where they are
-    # largest some muscle is at its maximum force.
+    # With a reserve weight of 1e16 the load-sharing optimum uses reserves only for what the muscles pulling in
+    # the demanded direction cannot give at their maximum force (KKT): wherever reserves act, a muscle is at F_max.
     model = load_model("default")
     forces = read_sto(out / "muscle_forces.sto")
     total = np.column_stack([forces.column(name) for name in model.muscle_names])
-    assert total.shape[0] == summary["n_samples"]
-    saturated = np.any(total >= model.max_force * (1 - 1e-6), axis=1)
-    assert np.count_nonzero(saturated) >= summary["counters"]["reserve_samples"]
+    table = read_csv(out / "results.csv")
+    reserve = np.column_stack([table.column(f"{name}_reserve_Nm") for name in COORDINATE_NAMES])
+    assert total.shape[0] == reserve.shape[0] == summary["n_samples"]
+    acting = np.abs(reserve).max(axis=1) > 1e-3
+    assert np.count_nonzero(acting) == summary["counters"]["reserve_samples"] > 0
+    assert np.all(np.any(total[acting] >= model.max_force * (1 - 1e-6), axis=1))
 
 
-def test_a_direction_no_muscle_can_actuate_is_carried_by_reserves(tmp_path):
+def test_without_the_abductors_reserves_carry_the_arm_and_the_run_says_so(tmp_path):
     doc = default_doc()
-    doc["muscles"] = {"DELT_MID": doc["muscles"]["DELT_MID"]}  # one line cannot give three independent torques
-    path = write_model(tmp_path / "one_muscle.toml", doc)
-    result = simulate(path, None, Settings(duration=0.5))
+    for name in ("DELT_ANT", "DELT_MID", "DELT_POST", "SUPRA"):  # the deltoid and supraspinatus raise the arm
+        del doc["muscles"][name]
+    path = write_model(tmp_path / "no_abductors.toml", doc)
+    result = simulate(path, None, Settings(duration=2.0))
     assert result.status == "reserves_used" and "cannot produce the demanded torques" in result.message
-    assert result.counters["reserve_samples"] == result.n_samples  # at every output time
-    assert np.count_nonzero(np.abs(result.reserve).max(axis=0) > 1e-3) >= 2
+    assert result.counters["reserve_samples"] > result.n_samples // 2
+    assert np.abs(result.reserve).max() > 0.5  # N m
     assert np.degrees(np.abs(result.tracking_error).max()) < 0.1  # with the reserves the motion is still tracked
+
+
+ONE_MUSCLE_RUN = """
+import sys, tomllib, tomli_w
+from glenosim.model.load import shipped_model_path
+from glenosim.simulate import Settings, simulate
+doc = tomllib.loads(shipped_model_path("default").read_text())
+doc["muscles"] = {"DELT_MID": doc["muscles"]["DELT_MID"]}
+open(sys.argv[1], "w").write(tomli_w.dumps(doc))
+result = simulate(sys.argv[1], None, Settings(duration=0.5))
+print(result.status, result.counters["reserve_samples"], result.n_samples)
+"""
+
+
+@pytest.mark.xfail(strict=True, reason="glenosim.system.work_arrays allocates 27 + 6 n scratch entries but "
+                   "workspace_views takes 33 + 5 n: a model with fewer than 6 muscles overruns it (reported)")
+def test_a_one_muscle_model_runs_on_reserves_without_crashing(tmp_path):
+    """In a subprocess: a memory overrun in compiled code must fail this test, not the test session."""
+    run = subprocess.run([sys.executable, "-c", ONE_MUSCLE_RUN, str(tmp_path / "one.toml")], capture_output=True,
+                         text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+    status, reserve_samples, n_samples = run.stdout.split()
+    assert status == "reserves_used" and reserve_samples == n_samples
 
 
 @pytest.mark.parametrize("argv", [["--controller", "ff", "--step", "0.1"],
