@@ -52,20 +52,33 @@ class Workspace(NamedTuple):
 class WorkArrays(NamedTuple):
     """Storage of the :class:`Workspace` for n muscles."""
 
-    real: np.ndarray  # float64, 2 * state_buffers_size(n) + 27 + 6 n
+    real: np.ndarray  # float64 (workspace_size(n),)
     status: np.ndarray  # int64 (2, n): wrap status of the desired and the actual state
+
+
+@njit(cache=True)
+def workspace_size(n_muscles):
+    """float64 entries of a :class:`Workspace` for ``n_muscles`` (the layout of :func:`workspace_layout`):
+    two StateBuffers, eight 3-vectors, three 3-vectors of reserves and multipliers, five n-vectors."""
+    return 2 * state_buffers_size(n_muscles) + 8 * 3 + 3 * 3 + 5 * n_muscles
 
 
 def work_arrays(n_muscles: int) -> WorkArrays:
     """Fresh :class:`WorkArrays` for ``n_muscles``."""
     n = n_muscles
-    return WorkArrays(np.zeros(2 * state_buffers_size(n) + 27 + 6 * n), np.zeros((2, n), dtype=np.int64))
+    return WorkArrays(np.zeros(workspace_size(n)), np.zeros((2, n), dtype=np.int64))
 
 
 @njit(cache=True)
 def workspace_views(sys):
     """The :class:`Workspace` of ``sys`` as named views of ``sys.work`` (no allocation)."""
-    real, status = sys.work.real, sys.work.status
+    return workspace_layout(sys.work.real, sys.work.status)[0]
+
+
+@njit(cache=True)
+def workspace_layout(real, status):
+    """``(Workspace, end)``: the named views of ``real`` (float64) and ``status`` (int64, (2, n)) and the
+    offset one past the last entry used (equal to :func:`workspace_size`)."""
     n = status.shape[1]
     desired, o = state_views(real, 0, status[0])
     actual, o = state_views(real, o, status[1])
@@ -86,7 +99,7 @@ def workspace_views(sys):
     hi, o = take(real, o, n)
     lam, o = take(real, o, 3)
     return Workspace(desired, actual, q_d, qd_d, qdd_d, q, qd, v, demand, tau, force_ff, reserve_ff, force_fb,
-                     reserve_fb, force, lo, hi, lam)
+                     reserve_fb, force, lo, hi, lam), o
 
 
 class SystemArrays(NamedTuple):
