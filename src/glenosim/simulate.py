@@ -74,6 +74,9 @@ class Settings:
     duration: float | None = None  # s; default: the motion's duration
     output_step: float = 0.01  # s
     reserve_weight: float = DEFAULT_RESERVE_WEIGHT  # cost per (N m)^2, in the units of the stress cost
+    muscle_weights: dict | None = None  # muscle name -> load-sharing weight (default 1/PCSA^2, 1/m^4)
+    force_min: dict | None = None  # muscle name -> lower force bound, N (default 0)
+    force_max: dict | None = None  # muscle name -> upper force bound, N (default the model's F_max)
     extra: dict = field(default_factory=dict)
 
     def check(self) -> None:
@@ -133,6 +136,25 @@ def _chunk_edges(t_end: float, output_step: float, sample_period: float | None, 
     return np.append(edges, t_end)
 
 
+def _load_sharing_arrays(model: Model, settings: Settings):
+    """Per-muscle weights and force bounds (model order) from the settings' name -> value maps."""
+    weights = 1.0 / model.pcsa**2
+    force_min = np.zeros(model.n_muscles)
+    force_max = model.max_force.copy()
+    for key, target in (("muscle_weights", weights), ("force_min", force_min), ("force_max", force_max)):
+        for name, value in (getattr(settings, key) or {}).items():
+            if name not in model.muscle_names:
+                raise InputError(f"{key}[{name!r}]", f"a muscle of model {model.name} "
+                                 f"({', '.join(model.muscle_names)})", repr(name))
+            _check_number(f"{key}[{name!r}]", value, "a finite number", positive=key == "muscle_weights")
+            target[model.muscle_names.index(name)] = float(value)
+    for j, name in enumerate(model.muscle_names):
+        if force_min[j] > force_max[j]:
+            raise InputError(f"force_min/force_max[{name!r}]", "force_min <= force_max",
+                             f"{force_min[j]:g} N > {force_max[j]:g} N")
+    return weights, force_min, force_max
+
+
 def simulate(model="default", motion=None, settings: Settings | None = None, *, progress: bool = False) -> Result:
     """Simulate ``motion`` (None: the paper's motion; a Reference; or a .mot/.sto/.csv path) on ``model``.
 
@@ -147,9 +169,11 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
     duration = settings.duration if settings.duration is not None else reference.duration
     reference.check_duration(duration)
     try:
+        weights, force_min, force_max = _load_sharing_arrays(model, settings)
         sys = build_system(model, reference.knots, reference.coeffs, controller=settings.controller,
                            gain=settings.gain, hand_load=settings.hand_load, reserve_weight=settings.reserve_weight,
-                           feedforward_in_plant=settings.mode == "zoh-feedback")
+                           feedforward_in_plant=settings.mode == "zoh-feedback", weights=weights,
+                           force_min=force_min, force_max=force_max)
     except np.linalg.LinAlgError as exc:  # the girdle rhythm's spline fit is the only solve in the set-up
         raise ModelFileError(f"{model.path}: rhythm", "a rhythm table that determines its spline fit",
                              f"a singular fit ({exc})") from None
