@@ -66,10 +66,9 @@ print(result.status, result.counters["reserve_samples"], result.n_samples)
 """
 
 
-@pytest.mark.xfail(strict=True, reason="glenosim.system.work_arrays allocates 27 + 6 n scratch entries but "
-                   "workspace_views takes 33 + 5 n: a model with fewer than 6 muscles overruns it (reported)")
 def test_a_one_muscle_model_runs_on_reserves_without_crashing(tmp_path):
-    """In a subprocess: a memory overrun in compiled code must fail this test, not the test session."""
+    """In a subprocess: a memory overrun in compiled code must fail this test, not the test session (it did,
+    until the scratch workspace was sized from its layout for fewer than 6 muscles)."""
     run = subprocess.run([sys.executable, "-c", ONE_MUSCLE_RUN, str(tmp_path / "one.toml")], capture_output=True,
                          text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-2000:]

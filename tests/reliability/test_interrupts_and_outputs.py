@@ -51,10 +51,11 @@ def test_ctrl_c_during_a_long_run_writes_the_partial_result_and_exits_130(tmp_pa
     child.wait(timeout=STARTUP_TIMEOUT_S)
     for reader in readers:
         reader.join(timeout=10)
-    assert child.returncode == EXIT_INTERRUPTED, (child.returncode, bytes(stderr)[-2000:])
+    report = (child.returncode, bytes(stdout)[:300], bytes(stderr)[-1000:])
+    assert child.returncode == EXIT_INTERRUPTED, report
     assert b"Traceback" not in stderr
     summary = read_summary(out)
-    assert summary["status"] == "interrupted"
+    assert summary["status"] == "interrupted", report
     assert stdout.startswith(b"*** STATUS INTERRUPTED ***")
     assert 0 < summary["time_end_s"] < 200
     assert f"results kept up to t = {summary['time_end_s']:.9g} s" in summary["message"]
