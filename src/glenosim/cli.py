@@ -74,7 +74,7 @@ def _cmd_run(args) -> int:
         step=None if adaptive else args.step, rtol=args.rtol, atol=args.atol,
         mode=("zoh-feedback" if args.hold == "feedback" else "zoh") if args.sample_period else "continuous",
         sample_period=args.sample_period,
-        hand_load=args.hand_load, duration=args.duration,
+        hand_load=args.hand_load, duration=args.duration, feedback=args.feedback,
     )
     from .results.result import COMPLETED_STATUSES, RESULT_FILES
 
@@ -148,6 +148,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--sample-period", type=float, default=None, metavar="TS",
                      help="zero-order hold: evaluate the controller every TS s and hold it (default: at every "
                           "Runge-Kutta stage)")
+    run.add_argument("--feedback", choices=("pd", "lqr"), default="pd",
+                     help="feedback law: pd, the paper's Eq. 7 with --lambda; lqr, a sampled LQR designed for the "
+                          "sample period (needs --sample-period and --hold feedback; recommended for Ts >= 0.05 s); "
+                          "default: %(default)s")
     run.add_argument("--hold", choices=("feedback", "all"), default="feedback",
                      help="with --sample-period: hold only the feedback (the feedforward is a schedule of time, "
                           "evaluated at every stage) or the whole controller; default: %(default)s")

@@ -33,11 +33,13 @@ from .model.load import load_model
 from .model.spec import Model
 from .results.result import Result
 from .closed_loop import plant
+from .control import sampled
 from .control.controllers import feedforward
 from .state import solve3, state_terms
 from .system import CONTROLLER_CODES, build_system, control_layout
 
 INTEGRATORS = {"rkf45": RKF45, "dopri54": DOPRI54}
+FEEDBACK_LAWS = ("pd", "lqr")
 MODES = ("continuous", "zoh", "zoh-feedback")
 """continuous: controller at every Runge-Kutta stage; zoh: the whole controller sampled every Ts and held;
 zoh-feedback: the feedback sampled and held, the feedforward (a function of time only, a schedule known in
@@ -77,6 +79,7 @@ class Settings:
     muscle_weights: dict | None = None  # muscle name -> load-sharing weight (default 1/PCSA^2, 1/m^4)
     force_min: dict | None = None  # muscle name -> lower force bound, N (default 0)
     force_max: dict | None = None  # muscle name -> upper force bound, N (default the model's F_max)
+    feedback: str = "pd"  # "pd": the paper's Eq. 7 with gain lambda; "lqr": sampled LQR (zoh-feedback only)
     extra: dict = field(default_factory=dict)
 
     def check(self) -> None:
@@ -99,6 +102,12 @@ class Settings:
         _check_number("reserve_weight", self.reserve_weight, "a finite weight > 0", positive=True)
         _check_number("sample_period", self.sample_period, "a finite sample period > 0 s", positive=True,
                       optional=True)
+        if self.feedback not in FEEDBACK_LAWS:
+            raise InputError("feedback", f"one of {', '.join(FEEDBACK_LAWS)}", repr(self.feedback))
+        if self.feedback == "lqr" and (self.mode != "zoh-feedback" or self.step is None
+                                       or self.controller != "ff+fb"):
+            raise InputError("feedback", "lqr only with controller ff+fb, mode zoh-feedback and a fixed step",
+                             f"controller {self.controller}, mode {self.mode}, step {self.step}")
         if self.mode != "continuous" and self.sample_period is None:
             raise InputError("sample_period", "a sample period > 0 s with zero-order hold", repr(self.sample_period))
         if self.mode == "continuous" and self.sample_period is not None:
@@ -182,7 +191,12 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
     output_step = settings.output_step
     if settings.step is not None:  # outputs on the step grid: the nearest whole number of steps, at least one
         output_step = settings.step * max(1, round(settings.output_step / settings.step))
-    edges = _chunk_edges(duration, output_step, sample_period, settings.step)
+    lqr = settings.feedback == "lqr"
+    if lqr:  # one chunk per sample period: the held control is computed in Python at each sample instant
+        gains = sampled.design_gains(sys, reference, sample_period, duration)
+        edges = np.append(np.arange(0.0, duration - 1e-12, sample_period), duration)
+    else:
+        edges = _chunk_edges(duration, output_step, sample_period, settings.step)
     x = np.zeros(6)
     x[:3] = reference(0.0)[0]
     x[3:] = reference(0.0)[1]
@@ -205,7 +219,12 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
                           state_names=[*COORDINATE_NAMES, *(f"{c}_rate" for c in COORDINATE_NAMES)],
                           tableau=tableau)
             try:
-                if settings.step is not None:
+                if lqr:
+                    held = sampled.sample_control(sys, reference, gains, k, t0, x)
+                    common["sample_period"] = None
+                    run = integrate_fixed(sampled.held_plant, sampled.held_controller, (sys, held), x, (t0, t1),
+                                          settings.step, **common)
+                elif settings.step is not None:
                     run = integrate_fixed(plant, controller_kernel, sys, x, (t0, t1), settings.step, **common)
                 else:
                     run = integrate_adaptive(plant, controller_kernel, sys, x, (t0, t1), rtol=settings.rtol,
@@ -222,6 +241,8 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
             controls.append(run.u[first:])
             for name in counters:
                 counters[name] += getattr(run.counters, name)
+            if lqr:  # the held controller is not a controller evaluation; the sample instant is
+                counters["controller_calls"] += 1 - run.counters.controller_calls
             bar.update(1)
             if run.status != Status.SUCCESS:
                 status, message = FAILURE_STATUS[run.status], run.message
@@ -323,7 +344,8 @@ def _assemble(model, reference, sys, settings, t, xs, us, status, message, count
     reserve = reserve_ff_reported + us[:, layout["reserve_fb"]]
     qp_bad = (us[:, layout["qp_status_ff"]] != QP_OK) | (us[:, layout["qp_status_fb"]] != QP_OK)
     reserve_samples = int(np.sum(np.abs(reserve).max(axis=1) > RESERVE_THRESHOLD_NM)) if k else 0
-    counters.update(qp_calls=counters["controller_calls"] * (1 if settings.controller == "ff" else 2),
+    qp_in_plant = counters["rhs_calls"] if sys.feedforward_in_plant else 0  # the per-stage feedforward
+    counters.update(qp_calls=counters["controller_calls"] * (1 if settings.controller == "ff" else 2) + qp_in_plant,
                     qp_nonzero_status_samples=int(qp_bad.sum()), reserve_samples=reserve_samples,
                     wrap_failures=wrap_failures)
     flags = []  # most severe first: a failed wrap makes the geometry approximate, reserves keep it exact

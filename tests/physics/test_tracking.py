@@ -3,10 +3,11 @@
 The thresholds are the issue's acceptance criteria.  Zero-order hold is tested as a sampled feedback with the
 feedforward scheduled at every stage (mode ``zoh-feedback``): holding the feedforward too lets the moment-arm
 jumps of this geometry (DELT_MID's stub switching branch at 1.99 s and 2.30 s, LAT_DORSI_LUMB at 5.86 s) act
-for a whole sample on the arm's small axial inertia.  With Ts = 0.1 s the sampled loop is not stabilised: the
-open-loop linearization along the motion has real eigenvalues of 2-17 /s (62 /s at the DELT_MID branch), i.e.
-an error growth of e^(sigma Ts) = 1.3-5.5 per sample, more than a held PD correction can undo; that test is a
-strict expected failure that documents the gap and will flag when it is closed.
+for a whole sample on the arm's small axial inertia.  With Ts = 0.1 s a held PD correction does not stabilise
+the loop: the open-loop linearization along the motion has real eigenvalues of 2-17 /s (62 /s at the DELT_MID
+branch), an error growth of e^(sigma Ts) = 1.2-5.5 per sample.  The recommended law for long sample periods is
+the sampled LQR (``feedback="lqr"``, designed on the discretized linearization); the held PD at 10 Hz stays a
+strict expected failure that documents why.
 """
 
 import numpy as np
@@ -34,8 +35,17 @@ def test_ff_fb_zero_order_hold_at_10_ms():
     assert np.all(max_error_deg(result) < 0.5), max_error_deg(result)
 
 
-@pytest.mark.xfail(strict=True, reason="sampled feedback at 10 Hz does not stabilise the unstable open loop (gap)")
-def test_ff_fb_zero_order_hold_at_100_ms_stays_stable():
+def test_ff_fb_zero_order_hold_at_100_ms_with_sampled_lqr():
+    result = simulate("default", None, Settings(controller="ff+fb", step=0.01, mode="zoh-feedback",
+                                                sample_period=0.1, feedback="lqr"))
+    assert result.status in ("ok", "reserves_used"), result.message
+    assert result.time[-1] == pytest.approx(7.2)
+    assert np.all(max_error_deg(result) < 5.0), max_error_deg(result)
+    assert result.counters["controller_calls"] == 72
+
+
+@pytest.mark.xfail(strict=True, reason="a held PD correction at 10 Hz does not stabilise the unstable open loop")
+def test_ff_fb_zero_order_hold_at_100_ms_held_pd():
     result = simulate("default", None, Settings(controller="ff+fb", step=0.01, mode="zoh-feedback",
                                                 sample_period=0.1, gain=2.0))
     assert result.status in ("ok", "reserves_used"), result.message
