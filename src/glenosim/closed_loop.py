@@ -21,7 +21,7 @@ def plant(t, x, u, sys):
     n = sys.muscles.point_body.shape[0]
     w = workspace_views(sys)
     if sys.feedforward_in_plant:
-        feedforward_into(t, sys)
+        feedforward_into(t, sys, w)
         for j in range(n):
             w.force[j] = min(max(w.force_ff[j] + u[n + j], sys.force_min[j]), sys.force_max[j])
         for i in range(3):

@@ -2,7 +2,8 @@
 
 Compiled kernels over :class:`glenosim.system.SystemArrays`.  :func:`state_terms_into` fills a
 :class:`StateBuffers` (scratch arrays prepared once, overwritten on every call, never read before written), so
-the stage loop allocates nothing (:func:`state_views` lays them out in one flat array); :func:`state_terms` returns fresh arrays, for reporting and tests.
+the stage loop allocates nothing (:func:`state_views` lays them out in a few arrays grouped by shape);
+:func:`state_terms` returns fresh arrays, for reporting and tests.
 """
 
 from typing import NamedTuple
@@ -34,47 +35,35 @@ class StateBuffers(NamedTuple):
     G: np.ndarray  # (3,) gravity term, N m
 
 
+MATRICES_PER_STATE = 2  # 3 x 3: J, M
+VECTORS_PER_STATE = 3  # 3-vectors: bias, C, G
+MUSCLE_VECTORS_PER_STATE = 1  # n-vectors: length
+MUSCLE_POINTS_PER_STATE = 3  # n x 3: arm, point, direction
+
+
+@njit(cache=True)
+def state_views(body_R, body_origin, matrices, vectors, muscle_vectors, muscle_points, muscle_matrices, status, k):
+    """:class:`StateBuffers` number ``k`` as views of storage grouped by shape: ``body_R`` (K, 4, 3, 3),
+    ``body_origin`` (K, 4, 3), ``matrices`` (K, 3, 3), ``vectors`` (K, 3), ``muscle_vectors`` (K, n),
+    ``muscle_points`` (K, n, 3), ``muscle_matrices`` (K, 3, n) and ``status`` (K, n) int64; buffers k take
+    rows ``k * *_PER_STATE`` on.  Integer indexing of the first axis only: the views are C-contiguous and
+    nothing is allocated (a reshape costs about 0.1 us)."""
+    m = k * MATRICES_PER_STATE
+    v = k * VECTORS_PER_STATE
+    p = k * MUSCLE_POINTS_PER_STATE
+    return StateBuffers(body_R[k], body_origin[k], matrices[m], vectors[v], muscle_vectors[k], muscle_points[p],
+                        muscle_points[p + 1], muscle_points[p + 2], status[k], muscle_matrices[k], matrices[m + 1],
+                        vectors[v + 1], vectors[v + 2])
+
+
 @njit(cache=True)
 def state_buffers(n_muscles):
     """Fresh :class:`StateBuffers` for ``n_muscles``."""
-    real = np.empty(state_buffers_size(n_muscles))
-    return state_views(real, 0, np.empty(n_muscles, dtype=np.int64))[0]
-
-
-@njit(cache=True)
-def state_buffers_size(n_muscles):
-    """Number of float64 entries :func:`state_views` takes for ``n_muscles``."""
-    return 75 + 13 * n_muscles
-
-
-@njit(cache=True)
-def take(real, offset, size):
-    """``(real[offset:offset + size], offset + size)``: a view, and where the next one starts."""
-    return real[offset:offset + size], offset + size
-
-
-@njit(cache=True)
-def state_views(real, offset, status):
-    """:class:`StateBuffers` as views of the float64 array ``real`` from ``offset`` on (see
-    :func:`state_buffers_size`) and of the int64 array ``status`` (n,).  Returns ``(buffers, next_offset)``.
-    No allocation."""
-    n = status.shape[0]
-    body_R, o = take(real, offset, 36)
-    body_origin, o = take(real, o, 12)
-    J, o = take(real, o, 9)
-    bias, o = take(real, o, 3)
-    length, o = take(real, o, n)
-    arm, o = take(real, o, 3 * n)
-    point, o = take(real, o, 3 * n)
-    direction, o = take(real, o, 3 * n)
-    B, o = take(real, o, 3 * n)
-    M, o = take(real, o, 9)
-    C, o = take(real, o, 3)
-    G, o = take(real, o, 3)
-    buffers = StateBuffers(body_R.reshape((4, 3, 3)), body_origin.reshape((4, 3)), J.reshape((3, 3)), bias, length,
-                           arm.reshape((n, 3)), point.reshape((n, 3)), direction.reshape((n, 3)), status,
-                           B.reshape((3, n)), M.reshape((3, 3)), C, G)
-    return buffers, o
+    n = n_muscles
+    return state_views(np.empty((1, 4, 3, 3)), np.empty((1, 4, 3)), np.empty((MATRICES_PER_STATE, 3, 3)),
+                       np.empty((VECTORS_PER_STATE, 3)), np.empty((MUSCLE_VECTORS_PER_STATE, n)),
+                       np.empty((MUSCLE_POINTS_PER_STATE, n, 3)), np.empty((1, 3, n)), np.empty((1, n), dtype=np.int64),
+                       0)
 
 
 @njit(cache=True)

@@ -3,8 +3,8 @@
 ``SystemArrays`` bundles everything the compiled plant and controller read; it is prepared once from a Model
 and never changes during a run, except for its :class:`Workspace`: scratch arrays that the compiled plant and
 controller overwrite on every call before reading them (so both stay pure functions of their arguments, and
-the stage loop allocates nothing).  The scratch is two flat arrays (:class:`WorkArrays`; few arrays keep the
-per-call type check of the system cheap), viewed by name through :func:`workspace_views`.  One SystemArrays
+the stage loop allocates nothing).  The scratch is eight arrays grouped by shape (:class:`WorkArrays`; few arrays
+keep the per-call type check of the system cheap), viewed by name through :func:`workspace_views`.  One SystemArrays
 serves one thread at a time.  State ``x = (q, qd)`` (rad, rad/s; coordinates flexion, abduction,
 external_rotation).  Control ``u`` (see :data:`CONTROL_LAYOUT`) holds the muscle forces of the feedforward and
 feedback parts (N), their reserve torques (N m, generalized) and bookkeeping flags.
@@ -20,7 +20,14 @@ from .kinematics.girdle import KinematicsArrays, kinematics_arrays
 from .model.spec import Model
 from numba import njit
 
-from .state import StateBuffers, state_buffers_size, state_views, take
+from .state import (
+    MATRICES_PER_STATE,
+    MUSCLE_POINTS_PER_STATE,
+    MUSCLE_VECTORS_PER_STATE,
+    VECTORS_PER_STATE,
+    StateBuffers,
+    state_views,
+)
 
 CONTROLLER_FF, CONTROLLER_FF_FB, CONTROLLER_FF_FB_SINGLE_QP = 0, 1, 2
 CONTROLLER_CODES = {"ff": CONTROLLER_FF, "ff+fb": CONTROLLER_FF_FB, "ff+fb-single": CONTROLLER_FF_FB_SINGLE_QP}
@@ -50,56 +57,52 @@ class Workspace(NamedTuple):
 
 
 class WorkArrays(NamedTuple):
-    """Storage of the :class:`Workspace` for n muscles."""
+    """Storage of the :class:`Workspace` for n muscles, grouped by shape (see :func:`workspace_layout`)."""
 
-    real: np.ndarray  # float64 (workspace_size(n),)
+    body_R: np.ndarray  # (2, 4, 3, 3)
+    body_origin: np.ndarray  # (2, 4, 3)
+    matrices: np.ndarray  # (4, 3, 3)
+    vectors: np.ndarray  # (17, 3)
+    muscle_vectors: np.ndarray  # (7, n)
+    muscle_points: np.ndarray  # (6, n, 3)
+    muscle_matrices: np.ndarray  # (2, 3, n)
     status: np.ndarray  # int64 (2, n): wrap status of the desired and the actual state
 
 
-@njit(cache=True)
-def workspace_size(n_muscles):
-    """float64 entries of a :class:`Workspace` for ``n_muscles`` (the layout of :func:`workspace_layout`):
-    two StateBuffers, eight 3-vectors, three 3-vectors of reserves and multipliers, five n-vectors."""
-    return 2 * state_buffers_size(n_muscles) + 8 * 3 + 3 * 3 + 5 * n_muscles
+N_STATE_BUFFERS = 2  # desired, actual
+N_VECTORS = 11  # 3-vectors beyond the state buffers: q_d, qd_d, qdd_d, q, qd, v, demand, tau, reserve_ff,
+#                 reserve_fb, lam
+N_MUSCLE_VECTORS = 5  # n-vectors beyond the state buffers: force_ff, force_fb, force, lo, hi
 
 
 def work_arrays(n_muscles: int) -> WorkArrays:
     """Fresh :class:`WorkArrays` for ``n_muscles``."""
-    n = n_muscles
-    return WorkArrays(np.zeros(workspace_size(n)), np.zeros((2, n), dtype=np.int64))
+    n, k = n_muscles, N_STATE_BUFFERS
+    return WorkArrays(
+        np.zeros((k, 4, 3, 3)), np.zeros((k, 4, 3)), np.zeros((k * MATRICES_PER_STATE, 3, 3)),
+        np.zeros((k * VECTORS_PER_STATE + N_VECTORS, 3)),
+        np.zeros((k * MUSCLE_VECTORS_PER_STATE + N_MUSCLE_VECTORS, n)), np.zeros((k * MUSCLE_POINTS_PER_STATE, n, 3)),
+        np.zeros((k, 3, n)), np.zeros((k, n), dtype=np.int64),
+    )
 
 
 @njit(cache=True)
 def workspace_views(sys):
     """The :class:`Workspace` of ``sys`` as named views of ``sys.work`` (no allocation)."""
-    return workspace_layout(sys.work.real, sys.work.status)[0]
+    return workspace_layout(sys.work)
 
 
 @njit(cache=True)
-def workspace_layout(real, status):
-    """``(Workspace, end)``: the named views of ``real`` (float64) and ``status`` (int64, (2, n)) and the
-    offset one past the last entry used (equal to :func:`workspace_size`)."""
-    n = status.shape[1]
-    desired, o = state_views(real, 0, status[0])
-    actual, o = state_views(real, o, status[1])
-    q_d, o = take(real, o, 3)
-    qd_d, o = take(real, o, 3)
-    qdd_d, o = take(real, o, 3)
-    q, o = take(real, o, 3)
-    qd, o = take(real, o, 3)
-    v, o = take(real, o, 3)
-    demand, o = take(real, o, 3)
-    tau, o = take(real, o, 3)
-    force_ff, o = take(real, o, n)
-    reserve_ff, o = take(real, o, 3)
-    force_fb, o = take(real, o, n)
-    reserve_fb, o = take(real, o, 3)
-    force, o = take(real, o, n)
-    lo, o = take(real, o, n)
-    hi, o = take(real, o, n)
-    lam, o = take(real, o, 3)
-    return Workspace(desired, actual, q_d, qd_d, qdd_d, q, qd, v, demand, tau, force_ff, reserve_ff, force_fb,
-                     reserve_fb, force, lo, hi, lam), o
+def workspace_layout(work):
+    """The :class:`Workspace` as named views of the :class:`WorkArrays` ``work`` (first-axis indexing)."""
+    args = (work.body_R, work.body_origin, work.matrices, work.vectors, work.muscle_vectors, work.muscle_points,
+            work.muscle_matrices, work.status)
+    v = N_STATE_BUFFERS * VECTORS_PER_STATE
+    f = N_STATE_BUFFERS * MUSCLE_VECTORS_PER_STATE
+    vec, mvec = work.vectors, work.muscle_vectors
+    return Workspace(state_views(*args, 0), state_views(*args, 1), vec[v], vec[v + 1], vec[v + 2], vec[v + 3],
+                     vec[v + 4], vec[v + 5], vec[v + 6], vec[v + 7], mvec[f], vec[v + 8], mvec[f + 1], vec[v + 9],
+                     mvec[f + 2], mvec[f + 3], mvec[f + 4], vec[v + 10])
 
 
 class SystemArrays(NamedTuple):

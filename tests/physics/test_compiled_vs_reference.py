@@ -106,30 +106,29 @@ def test_compiled_matches_plain_python(case, reference):
 
 @pytest.mark.parametrize("n_muscles", [1, 2, 5, 11, 40])
 @pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "python"])
-def test_workspace_views_tile_their_buffer(n_muscles, compiled):
-    """Every named scratch view has its documented shape, and together they cover the flat buffer exactly
-    once (an overrun would write past it in compiled code)."""
+def test_workspace_views_tile_their_storage(n_muscles, compiled):
+    """Every named scratch view has its documented shape, and together they cover the storage exactly once (an
+    overlap would let one value overwrite another; an overrun would write past the storage in compiled code)."""
     from glenosim.state import StateBuffers
-    from glenosim.system import work_arrays, workspace_layout, workspace_size
+    from glenosim.system import work_arrays, workspace_layout
 
-    work = work_arrays(n_muscles)
-    layout = workspace_layout if compiled else workspace_layout.py_func
-    views, end = layout(work.real, work.status)
-    assert end == work.real.size == workspace_size(n_muscles)
-    owner = np.full(work.real.size, -1)
-    shapes = {"body_R": (4, 3, 3), "body_origin": (4, 3), "J": (3, 3), "bias": (3,), "length": (n_muscles,),
-              "arm": (n_muscles, 3), "point": (n_muscles, 3), "direction": (n_muscles, 3), "B": (3, n_muscles),
-              "M": (3, 3), "C": (3,), "G": (3,), "force_ff": (n_muscles,), "force_fb": (n_muscles,),
-              "force": (n_muscles,), "lo": (n_muscles,), "hi": (n_muscles,)}
+    n = n_muscles
+    work = work_arrays(n)
+    views = (workspace_layout if compiled else workspace_layout.py_func)(work)
+    shapes = {"body_R": (4, 3, 3), "body_origin": (4, 3), "J": (3, 3), "length": (n,), "arm": (n, 3),
+              "point": (n, 3), "direction": (n, 3), "status": (n,), "B": (3, n), "M": (3, 3), "force_ff": (n,),
+              "force_fb": (n,), "force": (n,), "lo": (n,), "hi": (n,)}
     arrays = [(f"{part}.{name}", getattr(getattr(views, part), name)) for part in ("desired", "actual")
-              for name in StateBuffers._fields if name != "status"]
+              for name in StateBuffers._fields]
     arrays += [(name, getattr(views, name)) for name in views._fields if name not in ("desired", "actual")]
+    owners = {id(store): np.full(store.size, -1) for store in work}
     for k, (name, view) in enumerate(arrays):
         assert view.shape == shapes.get(name.split(".")[-1], (3,)), name
-        assert np.shares_memory(view, work.real), name
-        start = (view.__array_interface__["data"][0] - work.real.__array_interface__["data"][0]) // 8
+        store = [s for s in work if np.shares_memory(view, s)]
+        assert len(store) == 1, name
+        start = (view.__array_interface__["data"][0] - store[0].__array_interface__["data"][0]) // view.itemsize
+        owner = owners[id(store[0])]
         assert np.all(owner[start:start + view.size] == -1), f"{name} overlaps another view"
         owner[start:start + view.size] = k
-    assert np.all(owner >= 0), "entries of the buffer no view uses"
-    assert np.shares_memory(views.desired.status, work.status[0])
-    assert np.shares_memory(views.actual.status, work.status[1])
+    for field, store in zip(work._fields, work):
+        assert np.all(owners[id(store)] >= 0), f"entries of {field} that no view uses"

@@ -30,10 +30,10 @@ def _demand(M, qdd, C, G, out):
 
 
 @njit(cache=True)
-def feedforward_into(t, sys):
-    """Feedforward at time t (s) into the system's :class:`~glenosim.system.Workspace`: q_d, qd_d, qdd_d (rad, rad/s, rad/s^2), force_ff (N) and
-    reserve_ff (N m).  Returns ``(qp_status, wrap_failures)``.  No allocation."""
-    w = workspace_views(sys)
+def feedforward_into(t, sys, w):
+    """Feedforward at time t (s) into ``w``, the :class:`~glenosim.system.Workspace` of ``sys``: q_d, qd_d, qdd_d
+    (rad, rad/s, rad/s^2), force_ff (N) and reserve_ff (N m).  Returns ``(qp_status, wrap_failures)``.  No
+    allocation."""
     evaluate(sys.motion_knots, sys.motion_coeffs, t, w.q_d, w.qd_d, w.qdd_d)
     fail_d = state_terms_into(sys, w.q_d, w.qd_d, w.desired)
     d = w.desired
@@ -50,8 +50,8 @@ def feedforward(t, sys, force_out, reserve_out):
 
     Returns ``(qp_status, wrap_failures)``.  Depends on t only, so it can be scheduled in advance.
     """
-    status, fail_d = feedforward_into(t, sys)
     w = workspace_views(sys)
+    status, fail_d = feedforward_into(t, sys, w)
     force_out[:] = w.force_ff
     reserve_out[:] = w.reserve_ff
     return status, fail_d
@@ -63,7 +63,7 @@ def controller(t, x, sys):
     n = sys.muscles.point_body.shape[0]
     w = workspace_views(sys)
     u = np.zeros(2 * n + 9)
-    status_ff, fail_d = feedforward_into(t, sys)
+    status_ff, fail_d = feedforward_into(t, sys, w)
     u[:n] = w.force_ff
     u[2 * n:2 * n + 3] = w.reserve_ff
     u[2 * n + 6] = status_ff
