@@ -43,14 +43,21 @@ def test_ctrl_c_during_a_long_run_writes_the_partial_result_and_exits_130(tmp_pa
                for pair in ((child.stdout, stdout), (child.stderr, stderr))]
     for reader in readers:
         reader.start()
-    deadline = time.monotonic() + STARTUP_TIMEOUT_S
-    while b"simulating:" not in stderr and child.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert b"simulating:" in stderr and child.poll() is None, bytes(stderr)
-    child.send_signal(signal.SIGINT)
-    child.wait(timeout=STARTUP_TIMEOUT_S)
-    for reader in readers:
-        reader.join(timeout=10)
+    try:
+        deadline = time.monotonic() + STARTUP_TIMEOUT_S
+        while b"simulating:" not in stderr and child.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert b"simulating:" in stderr and child.poll() is None, bytes(stderr)
+        child.send_signal(signal.SIGINT)
+        child.wait(timeout=STARTUP_TIMEOUT_S)
+    finally:
+        if child.poll() is None:  # only on a failed test: the child this test started
+            child.kill()
+            child.wait()
+        for reader in readers:
+            reader.join(timeout=10)
+        child.stdout.close()
+        child.stderr.close()
     report = (child.returncode, bytes(stdout)[:300], bytes(stderr)[-1000:])
     assert child.returncode == EXIT_INTERRUPTED, report
     assert b"Traceback" not in stderr
