@@ -38,10 +38,9 @@ def run_cmc(peer: Path, tf: float) -> dict:
         timing = json.loads((work / "out" / f"cmc_{tag}" / "timing.json").read_text())
         analysis = {}
         if timing["success"]:
-            done = subprocess.run([sys.executable, "scripts/analyze_cmc.py", tag], cwd=work, check=True,
-                                  capture_output=True, text=True)
+            subprocess.run([sys.executable, "scripts/analyze_cmc.py", tag], cwd=work, check=True,
+                           capture_output=True, text=True)
             analysis = json.loads((work / "out" / f"cmc_{tag}" / "summary.json").read_text())
-            del done
     return dict(timing=timing, analysis=analysis)
 
 

@@ -61,18 +61,6 @@ def lump_point_load(mass, com, inertia_com, load_mass, load_point):
 
 
 @njit(cache=True)
-def com_partial_velocities(r_com, E, gh_jacobian):
-    """Partial velocities of the COM, ``V_c = J - [r_c x] E`` (3 x 3, thorax frame, m/rad).
-
-    ``r_com``: GH centre to COM, thorax frame (m).
-    """
-    Vc = np.empty((3, 3))
-    for k in range(3):
-        Vc[:, k] = gh_jacobian[:, k] - np.cross(r_com, E[:, k])
-    return Vc
-
-
-@njit(cache=True)
 def mass_matrix_and_bias(q, qd, mass, com, inertia_com, gravity, gh_jacobian, gh_bias_acceleration):
     """Mass matrix ``M`` (kg m^2), velocity term ``C`` and gravity term ``G`` (N m) of ``M qdd + C + G = tau``.
 

@@ -17,7 +17,6 @@ from .pose import chain_pose, girdle_rotation
 from .rhythm import fit_rhythm, girdle_angles
 from .rotations import (
     humerus_rotation_tuple,
-    mat_array,
     mat_lin,
     mat_mul,
     mat_store,
@@ -59,15 +58,9 @@ def kinematics_arrays(model: Model) -> KinematicsArrays:
 
 
 @njit(cache=True)
-def elevation_derivatives(q):
-    """Humerothoracic elevation theta(q) (rad), its gradient (3,) and Hessian (3, 3) in q."""
-    theta, grad, hess = elevation_derivatives_tuple(q)
-    return theta, np.array(grad), mat_array(hess)
-
-
-@njit(cache=True)
 def elevation_derivatives_tuple(q):
-    """:func:`elevation_derivatives` with the gradient and Hessian as tuples (no allocation)."""
+    """Humerothoracic elevation theta(q) (rad), its gradient (3-tuple) and Hessian (3 x 3 tuple matrix) in q; no
+    allocation."""
     c0, s0 = np.cos(q[0]), np.sin(q[0])
     c1, s1 = np.cos(q[1]), np.sin(q[1])
     u = min(1.0, max(-1.0, c0 * c1))
