@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from glenosim.reproduce import headline_claims, open_loop_growth, run_scenario, table_row
+from glenosim.reproduce import headline_claims, open_loop_growth, run_scenario
 from glenosim.model.load import load_model
 
 DURATION = 1.5  # s: before the first wrap discontinuity of the motion (DELT_MID's stub changes branch at 1.67 s)

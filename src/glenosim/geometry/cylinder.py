@@ -96,17 +96,33 @@ def unit_axis(z):
 
 
 @njit(cache=True)
-def cylinder_absolute(P, S, C, z, R):
-    """:func:`cylinder_core` on absolute points (tuples, one frame); ``z`` need not be unit."""
+def axial_input_fault(P, S, C, z, R):
+    """``(fault, unit z)`` for an obstacle with an axis: a failure status for non-finite input or a zero axis,
+    or 0 (every failure status is negative) when the input is usable."""
     if not (all_finite(P) and all_finite(S) and all_finite(C) and math.isfinite(R)):
-        return straight_result(st.NON_FINITE_INPUT, P, S)
+        return st.NON_FINITE_INPUT, z
     ok, zu = unit_axis(z)
     if not ok:
-        return straight_result(st.NON_FINITE_INPUT if not all_finite(z) else st.ZERO_AXIS, P, S)
-    status, length, q, t, tq, tt = cylinder_core(sub(P, C), sub(S, C), zu, R)
+        return (st.NON_FINITE_INPUT if not all_finite(z) else st.ZERO_AXIS), z
+    return 0, zu
+
+
+@njit(cache=True)
+def relative_to_absolute(status, length, q, t, tq, tt, P, S, C):
+    """A core kernel's result (points relative to C) in the frame of P and S; exactly P and S when straight."""
     if not st.is_wrapped(status):
         return straight_result(status, P, S)  # exactly P and S, not P - C + C
     return status, length, add(q, C), add(t, C), tq, tt
+
+
+@njit(cache=True)
+def cylinder_absolute(P, S, C, z, R):
+    """:func:`cylinder_core` on absolute points (tuples, one frame); ``z`` need not be unit."""
+    fault, zu = axial_input_fault(P, S, C, z, R)
+    if fault:
+        return straight_result(fault, P, S)
+    status, length, q, t, tq, tt = cylinder_core(sub(P, C), sub(S, C), zu, R)
+    return relative_to_absolute(status, length, q, t, tq, tt, P, S, C)
 
 
 @njit(cache=True)

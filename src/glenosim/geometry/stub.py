@@ -28,7 +28,6 @@ from . import status as st
 from ._vector import (
     POINT_TOLERANCE,
     add,
-    all_finite,
     combine,
     cross,
     dot,
@@ -40,7 +39,7 @@ from ._vector import (
     unit_or_zero,
     vec,
 )
-from .cylinder import cylinder_core, unit_axis
+from .cylinder import axial_input_fault, cylinder_core, relative_to_absolute
 from .sphere import sphere_core
 
 # Junction solve: stop when the bracket on the helix arc angle is narrower than this, rad.
@@ -245,15 +244,11 @@ def stub_core(p, s, z, R):
 @njit(cache=True)
 def stub_absolute(P, S, C, z, R):
     """:func:`stub_core` on absolute points (tuples, one frame); ``z`` need not be unit."""
-    if not (all_finite(P) and all_finite(S) and all_finite(C) and math.isfinite(R)):
-        return straight_result(st.NON_FINITE_INPUT, P, S)
-    ok, zu = unit_axis(z)
-    if not ok:
-        return straight_result(st.NON_FINITE_INPUT if not all_finite(z) else st.ZERO_AXIS, P, S)
+    fault, zu = axial_input_fault(P, S, C, z, R)
+    if fault:
+        return straight_result(fault, P, S)
     status, length, q, t, tq, tt = stub_core(sub(P, C), sub(S, C), zu, R)
-    if not st.is_wrapped(status):
-        return straight_result(status, P, S)  # exactly P and S, not P - C + C
-    return status, length, add(q, C), add(t, C), tq, tt
+    return relative_to_absolute(status, length, q, t, tq, tt, P, S, C)
 
 
 @njit(cache=True)
