@@ -5,21 +5,23 @@ With ``sys.feedforward_in_plant`` (zero-order hold of the feedback only) the fee
 replaced by the feedforward at the stage time ``t`` (it depends on time only, a schedule known in advance), and
 the total force F_ff(t) + F_fb,held is clipped to the muscles' bounds.  Intermediate values live in
 the system's :class:`~glenosim.system.Workspace` (overwritten on every call); only the returned derivative is allocated.
+The state terms at x are those the controller has just computed at the same stage when it has (the workspace's
+memo record: the same state bitwise, so the same terms).
 """
 
 import numpy as np
 from numba import njit
 
 from .control.controllers import feedforward_into
-from .state import solve3_into, state_terms_into
-from .system import workspace_views
+from .state import solve3_into
+from .system import actual_terms_into
 
 
 @njit(cache=True)
 def plant(t, x, u, sys):
     """State derivative: qdd = M^-1 (B (F_ff + F_fb) + reserves - C - G)."""
     n = sys.muscles.point_body.shape[0]
-    w = workspace_views(sys)
+    w = sys.work
     if sys.feedforward_in_plant:
         feedforward_into(t, sys, w)
         for j in range(n):
@@ -35,7 +37,7 @@ def plant(t, x, u, sys):
         w.q[i] = x[i]
         w.qd[i] = x[3 + i]
     a = w.actual
-    state_terms_into(sys, w.q, w.qd, a)
+    actual_terms_into(sys, w)
     for i in range(3):
         torque = 0.0
         for j in range(n):

@@ -2,8 +2,7 @@
 
 Compiled kernels over :class:`glenosim.system.SystemArrays`.  :func:`state_terms_into` fills a
 :class:`StateBuffers` (scratch arrays prepared once, overwritten on every call, never read before written), so
-the stage loop allocates nothing (:func:`state_views` lays them out in a few arrays grouped by shape);
-:func:`state_terms` returns fresh arrays, for reporting and tests.
+the stage loop allocates nothing; :func:`state_terms` returns fresh arrays, for reporting and tests.
 """
 
 from typing import NamedTuple
@@ -35,35 +34,13 @@ class StateBuffers(NamedTuple):
     G: np.ndarray  # (3,) gravity term, N m
 
 
-MATRICES_PER_STATE = 2  # 3 x 3: J, M
-VECTORS_PER_STATE = 3  # 3-vectors: bias, C, G
-MUSCLE_VECTORS_PER_STATE = 1  # n-vectors: length
-MUSCLE_POINTS_PER_STATE = 3  # n x 3: arm, point, direction
-
-
-@njit(cache=True)
-def state_views(body_R, body_origin, matrices, vectors, muscle_vectors, muscle_points, muscle_matrices, status, k):
-    """:class:`StateBuffers` number ``k`` as views of storage grouped by shape: ``body_R`` (K, 4, 3, 3),
-    ``body_origin`` (K, 4, 3), ``matrices`` (K, 3, 3), ``vectors`` (K, 3), ``muscle_vectors`` (K, n),
-    ``muscle_points`` (K, n, 3), ``muscle_matrices`` (K, 3, n) and ``status`` (K, n) int64; buffers k take
-    rows ``k * *_PER_STATE`` on.  Integer indexing of the first axis only: the views are C-contiguous and
-    nothing is allocated (a reshape costs about 0.1 us)."""
-    m = k * MATRICES_PER_STATE
-    v = k * VECTORS_PER_STATE
-    p = k * MUSCLE_POINTS_PER_STATE
-    return StateBuffers(body_R[k], body_origin[k], matrices[m], vectors[v], muscle_vectors[k], muscle_points[p],
-                        muscle_points[p + 1], muscle_points[p + 2], status[k], muscle_matrices[k], matrices[m + 1],
-                        vectors[v + 1], vectors[v + 2])
-
-
 @njit(cache=True)
 def state_buffers(n_muscles):
     """Fresh :class:`StateBuffers` for ``n_muscles``."""
     n = n_muscles
-    return state_views(np.empty((1, 4, 3, 3)), np.empty((1, 4, 3)), np.empty((MATRICES_PER_STATE, 3, 3)),
-                       np.empty((VECTORS_PER_STATE, 3)), np.empty((MUSCLE_VECTORS_PER_STATE, n)),
-                       np.empty((MUSCLE_POINTS_PER_STATE, n, 3)), np.empty((1, 3, n)), np.empty((1, n), dtype=np.int64),
-                       0)
+    return StateBuffers(np.empty((4, 3, 3)), np.empty((4, 3)), np.empty((3, 3)), np.empty(3), np.empty(n),
+                        np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty(n, dtype=np.int64),
+                        np.empty((3, n)), np.empty((3, 3)), np.empty(3), np.empty(3))
 
 
 @njit(cache=True)

@@ -1,33 +1,33 @@
 """The closed-loop shoulder system as compiled arrays: model, hand load, load-sharing settings and motion.
 
 ``SystemArrays`` bundles everything the compiled plant and controller read; it is prepared once from a Model
-and never changes during a run, except for its :class:`Workspace`: scratch arrays that the compiled plant and
-controller overwrite on every call before reading them (so both stay pure functions of their arguments, and
-the stage loop allocates nothing).  The scratch is eight arrays grouped by shape (:class:`WorkArrays`; few arrays
-keep the per-call type check of the system cheap), viewed by name through :func:`workspace_views`.  One SystemArrays
-serves one thread at a time.  State ``x = (q, qd)`` (rad, rad/s; coordinates flexion, abduction,
-external_rotation).  Control ``u`` (see :data:`CONTROL_LAYOUT`) holds the muscle forces of the feedforward and
+and never changes during a run, except for its :class:`Workspace` ``work``: scratch arrays that the compiled
+plant and controller overwrite on every call before reading them (so both stay pure functions of their
+arguments, and the stage loop allocates nothing).  The workspace is held as named arrays, so a kernel reaches
+them at no cost (building views of a few storage arrays on every call cost about 1.2 us); unboxing a system in a
+call from Python costs about 20 us, paid once per integration chunk.  One SystemArrays serves one thread at a
+time, and its workspace belongs to it alone (never share ``work`` between systems).
+
+Two memo records make the scratch also a cache that never changes a result: the feedforward remembers the time
+it was last evaluated at, the actual-state terms the state (q, qd).  A call with bitwise the same argument reuses
+what the scratch holds (everything it depends on besides that argument is fixed for the system), any other
+argument recomputes it.  So the plant reuses the state terms the controller just computed at the same stage, and
+the feedforward at the end of one fixed step is reused at the start of the next; plant and controller stay pure.
+
+State ``x = (q, qd)`` (rad, rad/s; coordinates flexion, abduction, external_rotation).  Control ``u`` (see :data:`CONTROL_LAYOUT`) holds the muscle forces of the feedforward and
 feedback parts (N), their reserve torques (N m, generalized) and bookkeeping flags.
 """
 
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 from .dynamics.kernels import lump_point_load
 from .geometry.arrays import MuscleArrays
 from .kinematics.girdle import KinematicsArrays, kinematics_arrays
 from .model.spec import Model
-from numba import njit
-
-from .state import (
-    MATRICES_PER_STATE,
-    MUSCLE_POINTS_PER_STATE,
-    MUSCLE_VECTORS_PER_STATE,
-    VECTORS_PER_STATE,
-    StateBuffers,
-    state_views,
-)
+from .state import StateBuffers, state_buffers, state_terms_into
 
 CONTROLLER_FF, CONTROLLER_FF_FB, CONTROLLER_FF_FB_SINGLE_QP = 0, 1, 2
 CONTROLLER_CODES = {"ff": CONTROLLER_FF, "ff+fb": CONTROLLER_FF_FB, "ff+fb-single": CONTROLLER_FF_FB_SINGLE_QP}
@@ -54,55 +54,30 @@ class Workspace(NamedTuple):
     lo: np.ndarray  # (n,) QP force bounds, N
     hi: np.ndarray  # (n,) N
     lam: np.ndarray  # (3,) QP multipliers (reset to a cold start on every solve)
+    desired_memo: np.ndarray  # (MEMO_SIZE,) the feedforward's time, s, and its statuses (see MEMO_*)
+    actual_memo: np.ndarray  # (MEMO_SIZE,) the (q, qd) of ``actual`` and its wrap failures (see MEMO_*)
 
 
-class WorkArrays(NamedTuple):
-    """Storage of the :class:`Workspace` for n muscles, grouped by shape (see :func:`workspace_layout`)."""
-
-    body_R: np.ndarray  # (2, 4, 3, 3)
-    body_origin: np.ndarray  # (2, 4, 3)
-    matrices: np.ndarray  # (4, 3, 3)
-    vectors: np.ndarray  # (17, 3)
-    muscle_vectors: np.ndarray  # (7, n)
-    muscle_points: np.ndarray  # (6, n, 3)
-    muscle_matrices: np.ndarray  # (2, 3, n)
-    status: np.ndarray  # int64 (2, n): wrap status of the desired and the actual state
+MEMO_SIZE = 8
+"""Memo record layout: the key (desired: t; actual: q then qd) from entry 0, then the remembered outcome."""
+MEMO_FF_QP_STATUS, MEMO_FF_WRAP_FAILURES = 1, 2  # desired record: after the time
+MEMO_WRAP_FAILURES = 6  # actual record: after q and qd
 
 
-N_STATE_BUFFERS = 2  # desired, actual
-N_VECTORS = 11  # 3-vectors beyond the state buffers: q_d, qd_d, qdd_d, q, qd, v, demand, tau, reserve_ff,
-#                 reserve_fb, lam
-N_MUSCLE_VECTORS = 5  # n-vectors beyond the state buffers: force_ff, force_fb, force, lo, hi
+MUSCLE_FIELDS = ("force_ff", "force_fb", "force", "lo", "hi")  # (n,) fields of the workspace; the others are (3,)
 
 
-def work_arrays(n_muscles: int) -> WorkArrays:
-    """Fresh :class:`WorkArrays` for ``n_muscles``."""
-    n, k = n_muscles, N_STATE_BUFFERS
-    return WorkArrays(
-        np.zeros((k, 4, 3, 3)), np.zeros((k, 4, 3)), np.zeros((k * MATRICES_PER_STATE, 3, 3)),
-        np.zeros((k * VECTORS_PER_STATE + N_VECTORS, 3)),
-        np.zeros((k * MUSCLE_VECTORS_PER_STATE + N_MUSCLE_VECTORS, n)), np.zeros((k * MUSCLE_POINTS_PER_STATE, n, 3)),
-        np.zeros((k, 3, n)), np.zeros((k, n), dtype=np.int64),
-    )
-
-
-@njit(cache=True)
-def workspace_views(sys):
-    """The :class:`Workspace` of ``sys`` as named views of ``sys.work`` (no allocation)."""
-    return workspace_layout(sys.work)
-
-
-@njit(cache=True)
-def workspace_layout(work):
-    """The :class:`Workspace` as named views of the :class:`WorkArrays` ``work`` (first-axis indexing)."""
-    args = (work.body_R, work.body_origin, work.matrices, work.vectors, work.muscle_vectors, work.muscle_points,
-            work.muscle_matrices, work.status)
-    v = N_STATE_BUFFERS * VECTORS_PER_STATE
-    f = N_STATE_BUFFERS * MUSCLE_VECTORS_PER_STATE
-    vec, mvec = work.vectors, work.muscle_vectors
-    return Workspace(state_views(*args, 0), state_views(*args, 1), vec[v], vec[v + 1], vec[v + 2], vec[v + 3],
-                     vec[v + 4], vec[v + 5], vec[v + 6], vec[v + 7], mvec[f], vec[v + 8], mvec[f + 1], vec[v + 9],
-                     mvec[f + 2], mvec[f + 3], mvec[f + 4], vec[v + 10])
+def workspace(n_muscles: int) -> Workspace:
+    """A fresh :class:`Workspace` for ``n_muscles``, its memo records empty (NaN)."""
+    fields = {}
+    for name in Workspace._fields:
+        if name in ("desired", "actual"):
+            fields[name] = state_buffers(n_muscles)
+        elif name.endswith("_memo"):
+            fields[name] = np.full(MEMO_SIZE, np.nan)
+        else:
+            fields[name] = np.zeros(n_muscles if name in MUSCLE_FIELDS else 3)
+    return Workspace(**fields)
 
 
 class SystemArrays(NamedTuple):
@@ -123,7 +98,7 @@ class SystemArrays(NamedTuple):
     gain: float  # feedback lambda, 1/s
     controller: int  # CONTROLLER_* code
     feedforward_in_plant: bool  # True: the feedforward is evaluated at every stage, only the feedback is held
-    work: WorkArrays  # scratch, see the module docstring
+    work: Workspace  # scratch, see the module docstring
 
 
 def control_size(n_muscles: int) -> int:
@@ -166,5 +141,24 @@ def build_system(model: Model, motion_knots, motion_coeffs, *, controller: str =
         gain=float(gain),
         controller=CONTROLLER_CODES[controller],
         feedforward_in_plant=bool(feedforward_in_plant),
-        work=work_arrays(n),
+        work=workspace(n),
     )
+
+
+@njit(cache=True)
+def actual_terms_into(sys, w):
+    """Fill ``w.actual`` (:class:`~glenosim.state.StateBuffers`) at the state ``(w.q, w.qd)`` (rad, rad/s) unless it
+    already holds that state (its memo record); returns the number of failed muscle wraps.  No allocation."""
+    memo = w.actual_memo
+    held = True
+    for i in range(3):
+        held = held and memo[i] == w.q[i] and memo[3 + i] == w.qd[i]
+    if held:
+        return int(memo[MEMO_WRAP_FAILURES])
+    memo[0] = np.nan  # empty until the terms are complete
+    failures = state_terms_into(sys, w.q, w.qd, w.actual)
+    for i in range(3):
+        memo[i] = w.q[i]
+        memo[3 + i] = w.qd[i]
+    memo[MEMO_WRAP_FAILURES] = failures
+    return failures

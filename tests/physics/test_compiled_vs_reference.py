@@ -104,31 +104,31 @@ def test_compiled_matches_plain_python(case, reference):
     assert not np.array_equal(run.x[0], run.x[-1]), "the run did not move"
 
 
-@pytest.mark.parametrize("n_muscles", [1, 2, 5, 11, 40])
-@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "python"])
-def test_workspace_views_tile_their_storage(n_muscles, compiled):
-    """Every named scratch view has its documented shape, and together they cover the storage exactly once (an
-    overlap would let one value overwrite another; an overrun would write past the storage in compiled code)."""
-    from glenosim.state import StateBuffers
-    from glenosim.system import work_arrays, workspace_layout
+CALL_ORDERS = {  # (time s, state offset index) of a sequence of calls, repeats on purpose
+    "stage pattern": [(0.5, 0), (0.5, 0), (0.6, 1), (0.6, 1), (0.5, 0), (0.6, 2)],
+    "same time, new state": [(1.2, 0), (1.2, 1), (1.2, 2), (1.2, 0)],
+    "same state, new time": [(2.0, 0), (2.1, 0), (2.0, 0)],
+}
 
-    n = n_muscles
-    work = work_arrays(n)
-    views = (workspace_layout if compiled else workspace_layout.py_func)(work)
-    shapes = {"body_R": (4, 3, 3), "body_origin": (4, 3), "J": (3, 3), "length": (n,), "arm": (n, 3),
-              "point": (n, 3), "direction": (n, 3), "status": (n,), "B": (3, n), "M": (3, 3), "force_ff": (n,),
-              "force_fb": (n,), "force": (n,), "lo": (n,), "hi": (n,)}
-    arrays = [(f"{part}.{name}", getattr(getattr(views, part), name)) for part in ("desired", "actual")
-              for name in StateBuffers._fields]
-    arrays += [(name, getattr(views, name)) for name in views._fields if name not in ("desired", "actual")]
-    owners = {id(store): np.full(store.size, -1) for store in work}
-    for k, (name, view) in enumerate(arrays):
-        assert view.shape == shapes.get(name.split(".")[-1], (3,)), name
-        store = [s for s in work if np.shares_memory(view, s)]
-        assert len(store) == 1, name
-        start = (view.__array_interface__["data"][0] - store[0].__array_interface__["data"][0]) // view.itemsize
-        owner = owners[id(store[0])]
-        assert np.all(owner[start:start + view.size] == -1), f"{name} overlaps another view"
-        owner[start:start + view.size] = k
-    for field, store in zip(work._fields, work):
-        assert np.all(owners[id(store)] >= 0), f"entries of {field} that no view uses"
+
+@pytest.mark.parametrize("order", CALL_ORDERS)
+@pytest.mark.parametrize("controller_name", ["ff", "ff+fb", "ff+fb-single"])
+def test_workspace_memo_never_changes_a_result(order, controller_name):
+    """Controller and plant called in any order on one system (so its memo records are hit or missed) give
+    bitwise the results of the same calls each on a fresh system (empty workspace)."""
+    model, motion = load_model("default"), paper_motion()
+    rng = np.random.default_rng(7)
+    offsets = rng.normal(scale=[0.05, 0.05, 0.05, 0.2, 0.2, 0.2], size=(3, 6))
+
+    def fresh():
+        return build_system(model, motion.knots, motion.coeffs, controller=controller_name)
+
+    shared = fresh()
+    for t, k in CALL_ORDERS[order]:
+        x = np.concatenate(motion(t)[:2]) + offsets[k]
+        u = controller(t, x, shared)
+        xdot = plant(t, x, u, shared)
+        assert np.array_equal(u, controller(t, x, fresh()), equal_nan=True)
+        assert np.array_equal(xdot, plant(t, x, u, fresh()))
+        assert np.array_equal(shared.work.actual_memo[:6], x)
+        assert shared.work.desired_memo[0] == t

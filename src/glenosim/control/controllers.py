@@ -10,14 +10,22 @@ F_fb is reported as F - F_ff.
 
 Every QP starts cold (zero multipliers), so the result never depends on an earlier call.  Intermediate values
 live in the system's scratch (:class:`glenosim.system.Workspace`), overwritten on every call; only the returned control
-vector is allocated.
+vector is allocated.  The feedforward at a time it was last evaluated at, and the state terms at the state they
+were last computed at, are reused from the scratch (its memo records: bitwise the same argument, so the same
+result).
 """
 
 import numpy as np
 from numba import njit
 
 from ..state import state_terms_into
-from ..system import CONTROLLER_FF, CONTROLLER_FF_FB_SINGLE_QP, workspace_views
+from ..system import (
+    CONTROLLER_FF,
+    CONTROLLER_FF_FB_SINGLE_QP,
+    MEMO_FF_QP_STATUS,
+    MEMO_FF_WRAP_FAILURES,
+    actual_terms_into,
+)
 from .qp import solve_load_sharing
 from .reference import evaluate
 
@@ -32,8 +40,12 @@ def _demand(M, qdd, C, G, out):
 @njit(cache=True)
 def feedforward_into(t, sys, w):
     """Feedforward at time t (s) into ``w``, the :class:`~glenosim.system.Workspace` of ``sys``: q_d, qd_d, qdd_d
-    (rad, rad/s, rad/s^2), force_ff (N) and reserve_ff (N m).  Returns ``(qp_status, wrap_failures)``.  No
-    allocation."""
+    (rad, rad/s, rad/s^2), force_ff (N) and reserve_ff (N m), unless they are already those of time t (the
+    memo record).  Returns ``(qp_status, wrap_failures)``.  No allocation."""
+    memo = w.desired_memo
+    if memo[0] == t:
+        return int(memo[MEMO_FF_QP_STATUS]), int(memo[MEMO_FF_WRAP_FAILURES])
+    memo[0] = np.nan  # empty until the feedforward is complete
     evaluate(sys.motion_knots, sys.motion_coeffs, t, w.q_d, w.qd_d, w.qdd_d)
     fail_d = state_terms_into(sys, w.q_d, w.qd_d, w.desired)
     d = w.desired
@@ -41,6 +53,9 @@ def feedforward_into(t, sys, w):
     w.lam[:] = 0.0
     status, _ = solve_load_sharing(d.B, w.demand, sys.weights, sys.force_min, sys.force_max, sys.reserve_weight,
                                    w.lam, w.force_ff, w.reserve_ff)
+    memo[0] = t
+    memo[MEMO_FF_QP_STATUS] = status
+    memo[MEMO_FF_WRAP_FAILURES] = fail_d
     return status, fail_d
 
 
@@ -50,7 +65,7 @@ def feedforward(t, sys, force_out, reserve_out):
 
     Returns ``(qp_status, wrap_failures)``.  Depends on t only, so it can be scheduled in advance.
     """
-    w = workspace_views(sys)
+    w = sys.work
     status, fail_d = feedforward_into(t, sys, w)
     force_out[:] = w.force_ff
     reserve_out[:] = w.reserve_ff
@@ -61,7 +76,7 @@ def feedforward(t, sys, force_out, reserve_out):
 def controller(t, x, sys):
     """Control vector u (layout :func:`glenosim.system.control_layout`) at time t (s) and state x."""
     n = sys.muscles.point_body.shape[0]
-    w = workspace_views(sys)
+    w = sys.work
     u = np.zeros(2 * n + 9)
     status_ff, fail_d = feedforward_into(t, sys, w)
     u[:n] = w.force_ff
@@ -74,7 +89,7 @@ def controller(t, x, sys):
         w.q[i] = x[i]
         w.qd[i] = x[3 + i]
     a = w.actual
-    fail = state_terms_into(sys, w.q, w.qd, a)
+    fail = actual_terms_into(sys, w)
     gain = sys.gain
     for i in range(3):  # v = qdd_d - 2 lambda e_dot - lambda^2 e
         w.v[i] = w.qdd_d[i] - 2.0 * gain * (w.qd[i] - w.qd_d[i]) - gain**2 * (w.q[i] - w.q_d[i])

@@ -86,7 +86,8 @@ def fixed_kernel(plant, controller, params, a, b, c, fsal, x0, t0, h, n_steps, s
             counts[COUNT_RHS] += n_rhs
             counts[COUNT_CONTROLLER] += n_ctrl
             u_valid = True
-        n_rhs, n_ctrl = later_stages(plant, controller, params, a, c, t, x, h, hold, u_now, K, x_stage, u_last)
+        n_rhs, n_ctrl = later_stages(plant, controller, params, a, c, t, x, h, t0 + (i + 1) * h, hold, u_now, K,
+                                     x_stage, u_last)
         counts[COUNT_RHS] += n_rhs
         counts[COUNT_CONTROLLER] += n_ctrl
         advance(x, h, b, K, x_new)
@@ -218,7 +219,8 @@ def adaptive_kernel(
             clipped = t + h >= t_stop - t_tol
             h_try = t_stop - t if clipped else h
             n_rhs, n_ctrl = later_stages(
-                plant, controller, params, a, c, t, x, h_try, hold, u_now, K, x_stage, u_last
+                plant, controller, params, a, c, t, x, h_try, t_stop if clipped else t + h_try, hold, u_now, K,
+                x_stage, u_last
             )
             counts[COUNT_RHS] += n_rhs
             counts[COUNT_CONTROLLER] += n_ctrl
@@ -240,7 +242,7 @@ def adaptive_kernel(
         status, fault_index = state_fault(x_new, limit)
         if status != FAULT_NONE:
             break
-        t = t_stop if clipped else t + h_try
+        t = t_stop if clipped else t + h_try  # the t_next of the accepted stages
         x, x_new = x_new, x
         h = min(h_next, h_max)
         k0_valid = fsal

@@ -87,8 +87,11 @@ def first_stage(plant, controller, params, t, x, hold, u_now, u_valid, K):
 
 
 @njit
-def later_stages(plant, controller, params, a, c, t, x, h, hold, u_now, K, x_stage, u_last):
-    """Fill ``K[1:]`` for a step ``h`` (s) from ``(t, x)`` given ``K[0]``.
+def later_stages(plant, controller, params, a, c, t, x, h, t_next, hold, u_now, K, x_stage, u_last):
+    """Fill ``K[1:]`` for a step ``h`` (s) from ``(t, x)`` to ``t_next`` given ``K[0]``.
+
+    A stage with ``c = 1`` is evaluated at ``t_next``, bitwise the time the next step starts from (``t + h`` may
+    round differently), so that work a controller remembers from its last time is found there again.
 
     ``u_now`` is the held input in hold mode; in continuous mode every stage calls the controller and the
     last stage's input is copied to ``u_last`` (for FSAL reuse).  Returns ``(rhs_calls, controller_calls)``.
@@ -97,7 +100,7 @@ def later_stages(plant, controller, params, a, c, t, x, h, hold, u_now, K, x_sta
     n_ctrl = 0
     for s in range(1, n_stages):
         stage_state(x, h, a, K, s, x_stage)
-        ts = t + c[s] * h
+        ts = t_next if c[s] == 1.0 else t + c[s] * h
         if hold:
             store_row(plant(ts, x_stage, u_now, params), K, s)
         else:
