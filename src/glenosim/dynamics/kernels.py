@@ -183,22 +183,28 @@ def generalized_muscle_matrix(E, gh_jacobian, gh_centre, points, directions):
 @njit(cache=True)
 def generalized_muscle_matrix_into(E, gh_jacobian, gh_centre, points, directions, B):
     """:func:`generalized_muscle_matrix` written into ``B`` (3, n); ``E`` an array or a tuple matrix (rows).
-    No allocation."""
+    No allocation.  The entries of E and J are read once into scalars (indexing a tuple by a loop variable
+    inside the muscle loop cost about 1 us per call)."""
+    e00, e01, e02 = E[0][0], E[0][1], E[0][2]
+    e10, e11, e12 = E[1][0], E[1][1], E[1][2]
+    e20, e21, e22 = E[2][0], E[2][1], E[2][2]
+    j00, j01, j02 = gh_jacobian[0, 0], gh_jacobian[0, 1], gh_jacobian[0, 2]
+    j10, j11, j12 = gh_jacobian[1, 0], gh_jacobian[1, 1], gh_jacobian[1, 2]
+    j20, j21, j22 = gh_jacobian[2, 0], gh_jacobian[2, 1], gh_jacobian[2, 2]
+    cx, cy, cz = gh_centre[0], gh_centre[1], gh_centre[2]
     for j in range(points.shape[0]):
-        rx = points[j, 0] - gh_centre[0]
-        ry = points[j, 1] - gh_centre[1]
-        rz = points[j, 2] - gh_centre[2]
+        rx = points[j, 0] - cx
+        ry = points[j, 1] - cy
+        rz = points[j, 2] - cz
         nx = directions[j, 0]
         ny = directions[j, 1]
         nz = directions[j, 2]
         mx = ry * nz - rz * ny
         my = rz * nx - rx * nz
         mz = rx * ny - ry * nx
-        for i in range(3):
-            B[i, j] = (
-                E[0][i] * mx + E[1][i] * my + E[2][i] * mz
-                + gh_jacobian[0, i] * nx + gh_jacobian[1, i] * ny + gh_jacobian[2, i] * nz
-            )
+        B[0, j] = e00 * mx + e10 * my + e20 * mz + j00 * nx + j10 * ny + j20 * nz
+        B[1, j] = e01 * mx + e11 * my + e21 * mz + j01 * nx + j11 * ny + j21 * nz
+        B[2, j] = e02 * mx + e12 * my + e22 * mz + j02 * nx + j12 * ny + j22 * nz
 
 
 @njit(cache=True)
