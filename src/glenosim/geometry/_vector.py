@@ -11,13 +11,13 @@ from numba import njit
 POINT_TOLERANCE = 1e-10
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def vec(a):
     """Tuple copy of a float64[3] array."""
     return (a[0], a[1], a[2])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def store(out, a):
     """Write tuple ``a`` into the float64[3] array ``out``."""
     out[0] = a[0]
@@ -25,7 +25,7 @@ def store(out, a):
     out[2] = a[2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def to_array(a):
     """New float64[3] array from tuple ``a``."""
     out = np.empty(3)
@@ -33,43 +33,43 @@ def to_array(a):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def add(a, b):
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def sub(a, b):
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def scale(k, a):
     return (k * a[0], k * a[1], k * a[2])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def combine(ka, a, kb, b):
     """``ka * a + kb * b``."""
     return (ka * a[0] + kb * b[0], ka * a[1] + kb * b[1], ka * a[2] + kb * b[2])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def norm(a):
     return math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def unit_or_zero(a):
     """``a / |a|``, or the zero vector when ``|a|`` is not above :data:`POINT_TOLERANCE` squared."""
     n = norm(a)
@@ -78,17 +78,17 @@ def unit_or_zero(a):
     return scale(1.0 / n, a)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def distance(a, b):
     return norm(sub(a, b))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def all_finite(a):
     return math.isfinite(a[0]) and math.isfinite(a[1]) and math.isfinite(a[2])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def straight_result(status, p, s):
     """The straight line p -> s as a wrapping-kernel result ``(status, length, q, t, tq, tt)``: contact points at
     the ends, both tangents along the line (zero if p = s)."""

@@ -29,7 +29,7 @@ from ._vector import (
 )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def cylinder_core(p, s, z, R):
     """Wrap p -> s over the cylinder of signed radius ``R`` (m) about the unit axis ``z`` through the origin.
 
@@ -86,7 +86,7 @@ def cylinder_core(p, s, z, R):
     return (st.WRAPPED_RADIUS_REDUCED if reduced else st.WRAPPED), length, q, t, tq, tt
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def unit_axis(z):
     """``(ok, z / |z|)`` for an axis tuple; ``ok`` is False for a zero or non-finite axis."""
     n = norm(z)
@@ -95,7 +95,7 @@ def unit_axis(z):
     return True, scale(1.0 / n, z)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def axial_input_fault(P, S, C, z, R):
     """``(fault, unit z)`` for an obstacle with an axis: a failure status for non-finite input or a zero axis,
     or 0 (every failure status is negative) when the input is usable."""
@@ -107,7 +107,7 @@ def axial_input_fault(P, S, C, z, R):
     return 0, zu
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def relative_to_absolute(status, length, q, t, tq, tt, P, S, C):
     """A core kernel's result (points relative to C) in the frame of P and S; exactly P and S when straight."""
     if not st.is_wrapped(status):
@@ -115,7 +115,7 @@ def relative_to_absolute(status, length, q, t, tq, tt, P, S, C):
     return status, length, add(q, C), add(t, C), tq, tt
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def cylinder_absolute(P, S, C, z, R):
     """:func:`cylinder_core` on absolute points (tuples, one frame); ``z`` need not be unit."""
     fault, zu = axial_input_fault(P, S, C, z, R)
@@ -125,7 +125,7 @@ def cylinder_absolute(P, S, C, z, R):
     return relative_to_absolute(status, length, q, t, tq, tt, P, S, C)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def wrap_cylinder(P, S, C, z, R):
     """Wrap the straight line P -> S over an infinite one-sided cylinder.
 

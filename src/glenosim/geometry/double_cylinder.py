@@ -30,19 +30,19 @@ EXTRAPOLATION_ALIGNMENT = 0.98
 EXTRAPOLATION_MAX_RATIO = 0.9
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _is_reduced(status):
     return status == st.WRAPPED_RADIUS_REDUCED or status == st.NO_WRAP_RADIUS_REDUCED
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _combine_status(reduced, wrapped):
     if wrapped:
         return st.WRAPPED_RADIUS_REDUCED if reduced else st.WRAPPED
     return st.NO_WRAP_RADIUS_REDUCED if reduced else st.NO_WRAP
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def double_cylinder_absolute(P, S, C1, z1, R1, C2, z2, R2):
     """Double-cylinder wrap on tuples (one frame, m).
 
@@ -120,7 +120,7 @@ def double_cylinder_absolute(P, S, C1, z1, R1, C2, z2, R2):
     return _combine_status(reduced, False), straight, fail_points, fail_tangents, False, False
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def wrap_double_cylinder(P, S, C1, z1, R1, C2, z2, R2):
     """Wrap the straight line P -> S over cylinder 1 (U, P side) then cylinder 2 (V, S side).
 

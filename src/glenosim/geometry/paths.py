@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from . import status as st
-from ._vector import POINT_TOLERANCE, add, cross, distance, norm, scale, sub
+from ._vector import POINT_TOLERANCE, add, cross, distance, norm, scale, straight_result, sub
 from .arrays import (
     HUMERUS,
     OBSTACLE_CYLINDER,
@@ -28,6 +28,7 @@ from .arrays import (
     OBSTACLE_NONE,
     OBSTACLE_SPHERE,
     OBSTACLE_STUB,
+    OBSTACLE_TYPE_CODES,
     POINT_INSERTION,
     POINT_ORIGIN,
     POINT_VIA_A,
@@ -42,7 +43,7 @@ from .stub import stub_absolute
 ZERO = (0.0, 0.0, 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _body_vector(body_R, body, local, j, k):
     """``body_R[body] @ local[j, k]``: a body-frame vector of muscle j, part k, in the thorax frame."""
     x, y, z = local[j, k, 0], local[j, k, 1], local[j, k, 2]
@@ -53,14 +54,14 @@ def _body_vector(body_R, body, local, j, k):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _body_point(body_R, body_origin, body, local, j, k):
     """Thorax-frame position of the body-fixed point ``local[j, k]`` (m, in the frame of ``body``)."""
     x = _body_vector(body_R, body, local, j, k)
     return (x[0] + body_origin[body, 0], x[1] + body_origin[body, 1], x[2] + body_origin[body, 2])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _segment_direction(xa, contact_a, tangent_a, xb, contact_b, tangent_b):
     """Unit direction of travel along the straight piece from path point a to the next point b; where the two
     coincide (a contact point on an end point, as the radius safeguard makes it), the path tangent there."""
@@ -75,7 +76,7 @@ def _segment_direction(xa, contact_a, tangent_a, xb, contact_b, tangent_b):
     return ZERO
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _link(state, x, body, contact, tangent, gh):
     """Moment-arm bookkeeping for the next path point ``x`` (thorax frame) on ``body``.
 
@@ -95,7 +96,7 @@ def _link(state, x, body, contact, tangent, gh):
     return x, body, contact, tangent, m, found, first_x, first_n, pull
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def muscle_geometry(body_R, body_origin, arrays, length, arm, point, direction, status):
     """Path length, line of action and GH moment arm of every muscle in one pose; fills the outputs in place.
 
@@ -156,8 +157,8 @@ def muscle_geometry(body_R, body_origin, arrays, length, arm, point, direction, 
                 code, wrap_length, q, t, tq, tt = stub_absolute(P, S, C, z, R)
             elif kind == OBSTACLE_SPHERE:
                 code, wrap_length, q, t, tq, tt = sphere_absolute(P, S, C, R)
-            else:
-                raise ValueError("unknown obstacle type code")
+            else:  # a status, not an exception: a raise here would cost every call its reference counting
+                code, wrap_length, q, t, tq, tt = straight_result(st.UNKNOWN_OBSTACLE, P, S)
             total += wrap_length
             if st.is_wrapped(code):
                 state = _link(state, q, b0, True, tq, gh)
@@ -187,7 +188,15 @@ class MuscleGeometry(NamedTuple):
 
 
 def evaluate(body_R, body_origin, arrays: MuscleArrays) -> MuscleGeometry:
-    """Allocate the outputs and run :func:`muscle_geometry` for one pose (plain-Python convenience)."""
+    """Allocate the outputs and run :func:`muscle_geometry` for one pose (plain-Python convenience).
+
+    Raises ValueError for an obstacle type code that is none of the ``OBSTACLE_*`` codes (the compiled kernel
+    reports it as ``UNKNOWN_OBSTACLE``).
+    """
+    known = np.isin(arrays.obstacle_type, tuple(OBSTACLE_TYPE_CODES.values()))
+    if not known.all():
+        raise ValueError(f"MuscleArrays.obstacle_type: expected one of {sorted(OBSTACLE_TYPE_CODES.values())}, "
+                         f"found {arrays.obstacle_type[~known].tolist()}")
     n = len(arrays.obstacle_type)
     out = MuscleGeometry(np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty(n, np.int64))
     muscle_geometry(

@@ -30,7 +30,7 @@ from ._vector import (
 COLLINEAR_SINE = 1e-9
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def sphere_core(p, s, R):
     """Wrap p -> s over the sphere of radius ``|R|`` (m) centred at the origin.
 
@@ -72,7 +72,7 @@ def sphere_core(p, s, R):
     return (st.WRAPPED_RADIUS_REDUCED if reduced else st.WRAPPED), length, q, t, tq, tt
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def sphere_absolute(P, S, C, R):
     """:func:`sphere_core` on absolute points (tuples, one frame)."""
     if not (all_finite(P) and all_finite(S) and all_finite(C) and math.isfinite(R)):
@@ -83,7 +83,7 @@ def sphere_absolute(P, S, C, R):
     return status, length, add(q, C), add(t, C), tq, tt
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def wrap_sphere(P, S, C, R):
     """Wrap the straight line P -> S over a sphere.
 

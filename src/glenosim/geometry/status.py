@@ -24,6 +24,7 @@ NOT_CONVERGED = -3
 NO_JUNCTION = -4
 ZERO_AXIS = -5
 NON_FINITE_INPUT = -6
+UNKNOWN_OBSTACLE = -7
 
 STATUS_TEXT = {
     NO_WRAP: "straight: the obstacle is not touched",
@@ -37,10 +38,11 @@ STATUS_TEXT = {
     NO_JUNCTION: "stub: no smooth cylinder-to-sphere junction point found",
     ZERO_AXIS: "obstacle axis has zero length",
     NON_FINITE_INPUT: "an input is NaN or infinite",
+    UNKNOWN_OBSTACLE: "obstacle type code is none of the OBSTACLE_* codes (malformed MuscleArrays)",
 }
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def is_wrapped(status):
     """True for a valid result whose path touches the obstacle."""
     return status == WRAPPED or status == WRAPPED_RADIUS_REDUCED or status == WRAPPED_OPPOSITE_SENSE

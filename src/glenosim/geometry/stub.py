@@ -49,7 +49,7 @@ JUNCTION_MAX_ITERATIONS = 200
 JUNCTION_SCAN = 32
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _junction_slope(u, a, r, lz, hz, sig, u_h):
     """dL/du / r and its derivative for the helix-then-great-circle path (see :func:`junction_core`).
 
@@ -67,7 +67,7 @@ def _junction_slope(u, a, r, lz, hz, sig, u_h):
     return helix + sphere, d_helix + d_sphere
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _bracketed_root(lo, hi, a, r, lz, hz, sig, u_h):
     """Root of the slope in [lo, hi] where it goes from negative to non-negative: (converged, u)."""
     u = 0.5 * (lo + hi)
@@ -88,7 +88,7 @@ def _bracketed_root(lo, hi, a, r, lz, hz, sig, u_h):
     return False, u
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _sphere_arc(theta_w, e1, e2, r, h):
     """Junction point W at azimuth ``theta_w`` and the great-circle angle from W to the tangent point seen from h."""
     w = combine(r * math.cos(theta_w), e1, r * math.sin(theta_w), e2)
@@ -97,7 +97,7 @@ def _sphere_arc(theta_w, e1, e2, r, h):
     return w, math.atan2(norm(cross(w, h)), dot(w, h)) - alpha_h
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def junction_core(l, h, z, r, sgn):
     """Helix on the cylinder from the lower point ``l`` (z <= 0) to the junction circle, then great circle to
     the upper point ``h`` (z > 0); travel l -> h turns in the sense ``sgn`` (+1: counter-clockwise about +z).
@@ -166,7 +166,7 @@ def junction_core(l, h, z, r, sgn):
     return st.WRAPPED, best_length, q, t, tq, tt
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _straddle(l, h, z, r, sgn, sig):
     """The cases for l below and h above the junction plane, in the turning sense ``sgn``; ``(accepted, result)``."""
     if sig > r:
@@ -180,7 +180,7 @@ def _straddle(l, h, z, r, sgn, sig):
     return result[0] != st.NO_JUNCTION, result
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _straddle_opposite(l, h, z, r, sgn, sig):
     """Retry in the opposite turning sense: a cylinder wrap with both contacts at z <= 0, else a junction path."""
     if sig > r:
@@ -190,7 +190,7 @@ def _straddle_opposite(l, h, z, r, sgn, sig):
     return junction_core(l, h, z, r, -sgn)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def stub_core(p, s, z, R):
     """Wrap p -> s over the stub of signed radius ``R`` (m), centre at the origin, unit axis ``z``.
 
@@ -241,7 +241,7 @@ def stub_core(p, s, z, R):
     return status, length, q, t, tq, tt
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def stub_absolute(P, S, C, z, R):
     """:func:`stub_core` on absolute points (tuples, one frame); ``z`` need not be unit."""
     fault, zu = axial_input_fault(P, S, C, z, R)
@@ -251,7 +251,7 @@ def stub_absolute(P, S, C, z, R):
     return relative_to_absolute(status, length, q, t, tq, tt, P, S, C)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def wrap_stub(P, S, C, z, R):
     """Wrap the straight line P -> S over a sphere-capped cylinder (stub).
 
