@@ -4,7 +4,7 @@
 With ``sys.feedforward_in_plant`` (zero-order hold of the feedback only) the feedforward part of ``u`` is
 replaced by the feedforward at the stage time ``t`` (it depends on time only, a schedule known in advance), and
 the total force F_ff(t) + F_fb,held is clipped to the muscles' bounds.  Intermediate values live in
-the system's :class:`~glenosim.system.Workspace` (overwritten on every call); only the returned derivative is allocated.
+the system's scratch :class:`~glenosim.system.WorkArrays` (overwritten on every call); only the returned derivative is allocated.
 The state terms at x are those the controller has just computed at the same stage when it has (the workspace's
 memo record: the same state bitwise, so the same terms).
 """
@@ -14,7 +14,17 @@ from numba import njit
 
 from .control.controllers import feedforward_into
 from .state import solve3_into
-from .system import actual_terms_into
+from .system import (
+    ACTUAL,
+    DEMAND,
+    FORCE,
+    FORCE_FF,
+    RESERVE_FF,
+    STATE_C,
+    STATE_G,
+    TAU,
+    actual_terms_into,
+)
 
 
 @njit(cache=True)
@@ -22,28 +32,30 @@ def plant(t, x, u, sys):
     """State derivative: qdd = M^-1 (B (F_ff + F_fb) + reserves - C - G)."""
     n = sys.muscles.point_body.shape[0]
     w = sys.work
+    vec, mvec = w.vectors, w.muscle_vectors
+    force, tau, demand = mvec[FORCE], vec[TAU], vec[DEMAND]
     if sys.feedforward_in_plant:
-        feedforward_into(t, sys, w)
+        feedforward_into(t, sys)
+        force_ff, reserve_ff = mvec[FORCE_FF], vec[RESERVE_FF]
         for j in range(n):
-            w.force[j] = min(max(w.force_ff[j] + u[n + j], sys.force_min[j]), sys.force_max[j])
+            force[j] = min(max(force_ff[j] + u[n + j], sys.force_min[j]), sys.force_max[j])
         for i in range(3):
-            w.tau[i] = w.reserve_ff[i] + u[2 * n + 3 + i]
+            tau[i] = reserve_ff[i] + u[2 * n + 3 + i]
     else:
         for j in range(n):
-            w.force[j] = u[j] + u[n + j]
+            force[j] = u[j] + u[n + j]
         for i in range(3):
-            w.tau[i] = u[2 * n + i] + u[2 * n + 3 + i]
-    for i in range(3):
-        w.q[i] = x[i]
-        w.qd[i] = x[3 + i]
-    a = w.actual
-    actual_terms_into(sys, w)
+            tau[i] = u[2 * n + i] + u[2 * n + 3 + i]
+    qd = x[3:]
+    actual_terms_into(sys, x[:3], qd)
+    B, sv = w.B[ACTUAL], w.state_vectors[ACTUAL]
+    C, G = sv[STATE_C], sv[STATE_G]
     for i in range(3):
         torque = 0.0
         for j in range(n):
-            torque += a.B[i, j] * w.force[j]
-        w.demand[i] = torque + w.tau[i] - a.C[i] - a.G[i]
+            torque += B[i, j] * force[j]
+        demand[i] = torque + tau[i] - C[i] - G[i]
     xdot = np.empty(6)
-    xdot[:3] = w.qd
-    solve3_into(a.M, w.demand, xdot[3:])
+    xdot[:3] = qd
+    solve3_into(w.M[ACTUAL], demand, xdot[3:])
     return xdot

@@ -1,12 +1,11 @@
 """The closed-loop shoulder system as compiled arrays: model, hand load, load-sharing settings and motion.
 
 ``SystemArrays`` bundles everything the compiled plant and controller read; it is prepared once from a Model
-and never changes during a run, except for its :class:`Workspace` ``work``: scratch arrays that the compiled
+and never changes during a run, except for its scratch ``work`` (:class:`WorkArrays`): scratch arrays that the compiled
 plant and controller overwrite on every call before reading them (so both stay pure functions of their
-arguments, and the stage loop allocates nothing).  The workspace is held as named arrays, so a kernel reaches
-them at no cost (building views of a few storage arrays on every call cost about 1.2 us); unboxing a system in a
-call from Python costs about 20 us, paid once per integration chunk.  One SystemArrays serves one thread at a
-time, and its workspace belongs to it alone (never share ``work`` between systems).
+arguments, and the stage loop allocates nothing).  The scratch is a dozen arrays grouped by shape
+(:class:`WorkArrays`), reached through named rows.  One SystemArrays serves one thread at a time, and its
+workspace belongs to it alone (never share ``work`` between systems).
 
 Two memo records make the scratch also a cache that never changes a result: the feedforward remembers the time
 it was last evaluated at, the actual-state terms the state (q, qd).  A call with bitwise the same argument reuses
@@ -27,57 +26,67 @@ from .dynamics.kernels import lump_point_load
 from .geometry.arrays import MuscleArrays
 from .kinematics.girdle import KinematicsArrays, kinematics_arrays
 from .model.spec import Model
-from .state import StateBuffers, state_buffers, state_terms_into
+from .state import StateBuffers, state_terms_into
 
 CONTROLLER_FF, CONTROLLER_FF_FB, CONTROLLER_FF_FB_SINGLE_QP = 0, 1, 2
 CONTROLLER_CODES = {"ff": CONTROLLER_FF, "ff+fb": CONTROLLER_FF_FB, "ff+fb-single": CONTROLLER_FF_FB_SINGLE_QP}
 
 
-class Workspace(NamedTuple):
-    """Scratch arrays of the plant and controller (contents meaningless between calls)."""
+class WorkArrays(NamedTuple):
+    """Scratch arrays of the plant and controller for n muscles (contents meaningless between calls).
 
-    desired: StateBuffers  # state terms along the desired motion (feedforward)
-    actual: StateBuffers  # state terms at the actual state (feedback, plant)
-    q_d: np.ndarray  # (3,) desired coordinates, rad
-    qd_d: np.ndarray  # (3,) rad/s
-    qdd_d: np.ndarray  # (3,) rad/s^2
-    q: np.ndarray  # (3,) actual coordinates, rad
-    qd: np.ndarray  # (3,) rad/s
-    v: np.ndarray  # (3,) commanded acceleration of the feedback, rad/s^2
-    demand: np.ndarray  # (3,) generalized force asked of the QP, N m
-    tau: np.ndarray  # (3,) net generalized force on the arm, N m
-    force_ff: np.ndarray  # (n,) N
-    reserve_ff: np.ndarray  # (3,) N m
-    force_fb: np.ndarray  # (n,) N
-    reserve_fb: np.ndarray  # (3,) N m
-    force: np.ndarray  # (n,) total muscle force, N
-    lo: np.ndarray  # (n,) QP force bounds, N
-    hi: np.ndarray  # (n,) N
-    lam: np.ndarray  # (3,) QP multipliers (reset to a cold start on every solve)
-    desired_memo: np.ndarray  # (MEMO_SIZE,) the feedforward's time, s, and its statuses (see MEMO_*)
-    actual_memo: np.ndarray  # (MEMO_SIZE,) the (q, qd) of ``actual`` and its wrap failures (see MEMO_*)
+    Grouped by shape, with the state terms of the desired (index :data:`DESIRED`) and the actual state
+    (:data:`ACTUAL`) stacked along the first axis; rows of ``vectors`` and ``muscle_vectors`` are named by the
+    constants below.  Few arrays keep calls cheap: numba adds a reference-count update for every array inside a
+    tuple that a function passes on to another, about 10-25 ns each.
+    """
+
+    body_R: np.ndarray  # (2, 4, 3, 3) body-to-thorax rotations
+    body_origin: np.ndarray  # (2, 4, 3) body origins, m
+    J: np.ndarray  # (2, 3, 3) GH centre Jacobian, m/rad
+    M: np.ndarray  # (2, 3, 3) mass matrix, kg m^2
+    state_vectors: np.ndarray  # (2, 3, 3): bias (m/s^2), C, G (N m), see STATE_* rows
+    length: np.ndarray  # (2, n) path lengths, m
+    muscle_points: np.ndarray  # (2, 3, n, 3): arm (m), point (m), direction, see STATE_* rows
+    B: np.ndarray  # (2, 3, n) generalized muscle matrix, m
+    status: np.ndarray  # (2, n) int64 wrap status codes
+    vectors: np.ndarray  # (N_VECTORS, 3) named 3-vectors, see the row constants
+    muscle_vectors: np.ndarray  # (N_MUSCLE_VECTORS, n) named n-vectors, N, see the row constants
+    memo: np.ndarray  # (2, MEMO_SIZE) memo records of the desired and the actual state, NaN when empty
 
 
+DESIRED, ACTUAL = 0, 1  # first index of the state-term arrays: along the desired motion (feedforward), at x
+STATE_BIAS, STATE_C, STATE_G = 0, 1, 2  # rows of state_vectors
+STATE_ARM, STATE_POINT, STATE_DIRECTION = 0, 1, 2  # rows of muscle_points
+# rows of vectors: desired q, qd, qdd (rad, rad/s, rad/s^2); actual q, qd; feedback acceleration v (rad/s^2);
+# QP demand and net generalized force (N m); feedforward and feedback reserves (N m); QP multipliers
+Q_D, QD_D, QDD_D, Q, QD, V, DEMAND, TAU, RESERVE_FF, RESERVE_FB, LAM = range(11)
+N_VECTORS = LAM + 1
+FORCE_FF, FORCE_FB, FORCE, LO, HI = range(5)  # rows of muscle_vectors: forces and QP bounds, N
+N_MUSCLE_VECTORS = HI + 1
 MEMO_SIZE = 8
 """Memo record layout: the key (desired: t; actual: q then qd) from entry 0, then the remembered outcome."""
 MEMO_FF_QP_STATUS, MEMO_FF_WRAP_FAILURES = 1, 2  # desired record: after the time
 MEMO_WRAP_FAILURES = 6  # actual record: after q and qd
 
 
-MUSCLE_FIELDS = ("force_ff", "force_fb", "force", "lo", "hi")  # (n,) fields of the workspace; the others are (3,)
+def work_arrays(n_muscles: int) -> WorkArrays:
+    """Fresh :class:`WorkArrays` for ``n_muscles``, the memo records empty (NaN)."""
+    n = n_muscles
+    return WorkArrays(np.zeros((2, 4, 3, 3)), np.zeros((2, 4, 3)), np.zeros((2, 3, 3)), np.zeros((2, 3, 3)),
+                      np.zeros((2, 3, 3)), np.zeros((2, n)), np.zeros((2, 3, n, 3)), np.zeros((2, 3, n)),
+                      np.zeros((2, n), dtype=np.int64), np.zeros((N_VECTORS, 3)), np.zeros((N_MUSCLE_VECTORS, n)),
+                      np.full((2, MEMO_SIZE), np.nan))
 
 
-def workspace(n_muscles: int) -> Workspace:
-    """A fresh :class:`Workspace` for ``n_muscles``, its memo records empty (NaN)."""
-    fields = {}
-    for name in Workspace._fields:
-        if name in ("desired", "actual"):
-            fields[name] = state_buffers(n_muscles)
-        elif name.endswith("_memo"):
-            fields[name] = np.full(MEMO_SIZE, np.nan)
-        else:
-            fields[name] = np.zeros(n_muscles if name in MUSCLE_FIELDS else 3)
-    return Workspace(**fields)
+@njit(cache=True)
+def state_buffers_of(work, k):
+    """:class:`~glenosim.state.StateBuffers` of state ``k`` (:data:`DESIRED` or :data:`ACTUAL`) as views of
+    ``work`` (first-axis indexing: C-contiguous, nothing allocated)."""
+    sv, mp = work.state_vectors[k], work.muscle_points[k]
+    return StateBuffers(work.body_R[k], work.body_origin[k], work.J[k], sv[STATE_BIAS], work.length[k],
+                        mp[STATE_ARM], mp[STATE_POINT], mp[STATE_DIRECTION], work.status[k], work.B[k], work.M[k],
+                        sv[STATE_C], sv[STATE_G])
 
 
 class SystemArrays(NamedTuple):
@@ -98,7 +107,7 @@ class SystemArrays(NamedTuple):
     gain: float  # feedback lambda, 1/s
     controller: int  # CONTROLLER_* code
     feedforward_in_plant: bool  # True: the feedforward is evaluated at every stage, only the feedback is held
-    work: Workspace  # scratch, see the module docstring
+    work: WorkArrays  # scratch, see the module docstring
 
 
 def control_size(n_muscles: int) -> int:
@@ -141,24 +150,24 @@ def build_system(model: Model, motion_knots, motion_coeffs, *, controller: str =
         gain=float(gain),
         controller=CONTROLLER_CODES[controller],
         feedforward_in_plant=bool(feedforward_in_plant),
-        work=workspace(n),
+        work=work_arrays(n),
     )
 
 
 @njit(cache=True)
-def actual_terms_into(sys, w):
-    """Fill ``w.actual`` (:class:`~glenosim.state.StateBuffers`) at the state ``(w.q, w.qd)`` (rad, rad/s) unless it
-    already holds that state (its memo record); returns the number of failed muscle wraps.  No allocation."""
-    memo = w.actual_memo
+def actual_terms_into(sys, q, qd):
+    """Fill the :data:`ACTUAL` state terms of ``sys.work`` at the state (q rad, qd rad/s) unless they already
+    hold that state (its memo record); returns the number of failed muscle wraps.  No allocation."""
+    memo = sys.work.memo[ACTUAL]
     held = True
     for i in range(3):
-        held = held and memo[i] == w.q[i] and memo[3 + i] == w.qd[i]
+        held = held and memo[i] == q[i] and memo[3 + i] == qd[i]
     if held:
         return int(memo[MEMO_WRAP_FAILURES])
     memo[0] = np.nan  # empty until the terms are complete
-    failures = state_terms_into(sys, w.q, w.qd, w.actual)
+    failures = state_terms_into(sys, q, qd, state_buffers_of(sys.work, ACTUAL))
     for i in range(3):
-        memo[i] = w.q[i]
-        memo[3 + i] = w.qd[i]
+        memo[i] = q[i]
+        memo[3 + i] = qd[i]
     memo[MEMO_WRAP_FAILURES] = failures
     return failures

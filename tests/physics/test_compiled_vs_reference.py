@@ -22,7 +22,7 @@ from glenosim.control.reference import paper_motion
 from glenosim.integrate.solve import integrate_fixed
 from glenosim.integrate.tableau import RKF45
 from glenosim.model.load import load_model
-from glenosim.system import build_system, control_layout
+from glenosim.system import ACTUAL, DESIRED, build_system, control_layout
 
 RELATIVE_TOLERANCE = 1e-12  # of each array's largest magnitude (at least 1 in its unit)
 
@@ -130,5 +130,5 @@ def test_workspace_memo_never_changes_a_result(order, controller_name):
         xdot = plant(t, x, u, shared)
         assert np.array_equal(u, controller(t, x, fresh()), equal_nan=True)
         assert np.array_equal(xdot, plant(t, x, u, fresh()))
-        assert np.array_equal(shared.work.actual_memo[:6], x)
-        assert shared.work.desired_memo[0] == t
+        assert np.array_equal(shared.work.memo[ACTUAL, :6], x)
+        assert shared.work.memo[DESIRED, 0] == t

@@ -9,7 +9,7 @@ Single QP (``ff+fb-single``, what OpenSim CMC does): one QP on the total force, 
 F_fb is reported as F - F_ff.
 
 Every QP starts cold (zero multipliers), so the result never depends on an earlier call.  Intermediate values
-live in the system's scratch (:class:`glenosim.system.Workspace`), overwritten on every call; only the returned control
+live in the system's scratch (:class:`glenosim.system.WorkArrays`), overwritten on every call; only the returned control
 vector is allocated.  The feedforward at a time it was last evaluated at, and the state terms at the state they
 were last computed at, are reused from the scratch (its memo records: bitwise the same argument, so the same
 result).
@@ -20,11 +20,28 @@ from numba import njit
 
 from ..state import state_terms_into
 from ..system import (
+    ACTUAL,
     CONTROLLER_FF,
     CONTROLLER_FF_FB_SINGLE_QP,
+    DEMAND,
+    DESIRED,
+    FORCE_FB,
+    FORCE_FF,
+    HI,
+    LAM,
+    LO,
     MEMO_FF_QP_STATUS,
     MEMO_FF_WRAP_FAILURES,
+    Q_D,
+    QD_D,
+    QDD_D,
+    RESERVE_FB,
+    RESERVE_FF,
+    STATE_C,
+    STATE_G,
+    V,
     actual_terms_into,
+    state_buffers_of,
 )
 from .qp import solve_load_sharing
 from .reference import evaluate
@@ -38,21 +55,24 @@ def _demand(M, qdd, C, G, out):
 
 
 @njit(cache=True)
-def feedforward_into(t, sys, w):
-    """Feedforward at time t (s) into ``w``, the :class:`~glenosim.system.Workspace` of ``sys``: q_d, qd_d, qdd_d
-    (rad, rad/s, rad/s^2), force_ff (N) and reserve_ff (N m), unless they are already those of time t (the
-    memo record).  Returns ``(qp_status, wrap_failures)``.  No allocation."""
-    memo = w.desired_memo
+def feedforward_into(t, sys):
+    """Feedforward at time t (s) into ``sys.work``: the desired state terms, rows Q_D, QD_D, QDD_D (rad, rad/s,
+    rad/s^2), FORCE_FF (N) and RESERVE_FF (N m), unless they are already those of time t (the memo record).
+    Returns ``(qp_status, wrap_failures)``.  No allocation."""
+    w = sys.work
+    memo = w.memo[DESIRED]
     if memo[0] == t:
         return int(memo[MEMO_FF_QP_STATUS]), int(memo[MEMO_FF_WRAP_FAILURES])
     memo[0] = np.nan  # empty until the feedforward is complete
-    evaluate(sys.motion_knots, sys.motion_coeffs, t, w.q_d, w.qd_d, w.qdd_d)
-    fail_d = state_terms_into(sys, w.q_d, w.qd_d, w.desired)
-    d = w.desired
-    _demand(d.M, w.qdd_d, d.C, d.G, w.demand)
-    w.lam[:] = 0.0
-    status, _ = solve_load_sharing(d.B, w.demand, sys.weights, sys.force_min, sys.force_max, sys.reserve_weight,
-                                   w.lam, w.force_ff, w.reserve_ff)
+    vec = w.vectors
+    q_d, qd_d, qdd_d, demand, lam = vec[Q_D], vec[QD_D], vec[QDD_D], vec[DEMAND], vec[LAM]
+    evaluate(sys.motion_knots, sys.motion_coeffs, t, q_d, qd_d, qdd_d)
+    fail_d = state_terms_into(sys, q_d, qd_d, state_buffers_of(w, DESIRED))
+    sv = w.state_vectors[DESIRED]
+    _demand(w.M[DESIRED], qdd_d, sv[STATE_C], sv[STATE_G], demand)
+    lam[:] = 0.0
+    status, _ = solve_load_sharing(w.B[DESIRED], demand, sys.weights, sys.force_min, sys.force_max,
+                                   sys.reserve_weight, lam, w.muscle_vectors[FORCE_FF], vec[RESERVE_FF])
     memo[0] = t
     memo[MEMO_FF_QP_STATUS] = status
     memo[MEMO_FF_WRAP_FAILURES] = fail_d
@@ -65,10 +85,9 @@ def feedforward(t, sys, force_out, reserve_out):
 
     Returns ``(qp_status, wrap_failures)``.  Depends on t only, so it can be scheduled in advance.
     """
-    w = sys.work
-    status, fail_d = feedforward_into(t, sys, w)
-    force_out[:] = w.force_ff
-    reserve_out[:] = w.reserve_ff
+    status, fail_d = feedforward_into(t, sys)
+    force_out[:] = sys.work.muscle_vectors[FORCE_FF]
+    reserve_out[:] = sys.work.vectors[RESERVE_FF]
     return status, fail_d
 
 
@@ -77,44 +96,47 @@ def controller(t, x, sys):
     """Control vector u (layout :func:`glenosim.system.control_layout`) at time t (s) and state x."""
     n = sys.muscles.point_body.shape[0]
     w = sys.work
+    vec, mvec = w.vectors, w.muscle_vectors
     u = np.zeros(2 * n + 9)
-    status_ff, fail_d = feedforward_into(t, sys, w)
-    u[:n] = w.force_ff
-    u[2 * n:2 * n + 3] = w.reserve_ff
+    status_ff, fail_d = feedforward_into(t, sys)
+    force_ff, reserve_ff = mvec[FORCE_FF], vec[RESERVE_FF]
+    u[:n] = force_ff
+    u[2 * n:2 * n + 3] = reserve_ff
     u[2 * n + 6] = status_ff
     u[2 * n + 8] = fail_d
     if sys.controller == CONTROLLER_FF:
         return u
-    for i in range(3):
-        w.q[i] = x[i]
-        w.qd[i] = x[3 + i]
-    a = w.actual
-    fail = actual_terms_into(sys, w)
+    q, qd = x[:3], x[3:]
+    fail = actual_terms_into(sys, q, qd)
+    q_d, qd_d, qdd_d, v, demand, lam = vec[Q_D], vec[QD_D], vec[QDD_D], vec[V], vec[DEMAND], vec[LAM]
     gain = sys.gain
     for i in range(3):  # v = qdd_d - 2 lambda e_dot - lambda^2 e
-        w.v[i] = w.qdd_d[i] - 2.0 * gain * (w.qd[i] - w.qd_d[i]) - gain**2 * (w.q[i] - w.q_d[i])
-    _demand(a.M, w.v, a.C, a.G, w.demand)
-    w.lam[:] = 0.0
+        v[i] = qdd_d[i] - 2.0 * gain * (qd[i] - qd_d[i]) - gain**2 * (q[i] - q_d[i])
+    B, sv = w.B[ACTUAL], w.state_vectors[ACTUAL]
+    _demand(w.M[ACTUAL], v, sv[STATE_C], sv[STATE_G], demand)
+    lam[:] = 0.0
+    force_fb, reserve_fb = mvec[FORCE_FB], vec[RESERVE_FB]
     if sys.controller == CONTROLLER_FF_FB_SINGLE_QP:
-        status_fb, _ = solve_load_sharing(a.B, w.demand, sys.weights, sys.force_min, sys.force_max,
-                                          sys.reserve_weight, w.lam, w.force_fb, w.reserve_fb)
+        status_fb, _ = solve_load_sharing(B, demand, sys.weights, sys.force_min, sys.force_max,
+                                          sys.reserve_weight, lam, force_fb, reserve_fb)
         for j in range(n):
-            u[n + j] = w.force_fb[j] - w.force_ff[j]
+            u[n + j] = force_fb[j] - force_ff[j]
         for i in range(3):
-            u[2 * n + 3 + i] = w.reserve_fb[i] - w.reserve_ff[i]
+            u[2 * n + 3 + i] = reserve_fb[i] - reserve_ff[i]
     else:
         for i in range(3):
             torque_ff = 0.0
             for j in range(n):
-                torque_ff += a.B[i, j] * w.force_ff[j]
-            w.demand[i] -= torque_ff + w.reserve_ff[i]
+                torque_ff += B[i, j] * force_ff[j]
+            demand[i] -= torque_ff + reserve_ff[i]
+        lo, hi = mvec[LO], mvec[HI]
         for j in range(n):
-            w.lo[j] = sys.force_min[j] - w.force_ff[j]
-            w.hi[j] = sys.force_max[j] - w.force_ff[j]
-        status_fb, _ = solve_load_sharing(a.B, w.demand, sys.weights, w.lo, w.hi, sys.reserve_weight, w.lam,
-                                          w.force_fb, w.reserve_fb)
-        u[n:2 * n] = w.force_fb
-        u[2 * n + 3:2 * n + 6] = w.reserve_fb
+            lo[j] = sys.force_min[j] - force_ff[j]
+            hi[j] = sys.force_max[j] - force_ff[j]
+        status_fb, _ = solve_load_sharing(B, demand, sys.weights, lo, hi, sys.reserve_weight, lam, force_fb,
+                                          reserve_fb)
+        u[n:2 * n] = force_fb
+        u[2 * n + 3:2 * n + 6] = reserve_fb
     u[2 * n + 7] = status_fb
     u[2 * n + 8] = fail_d + fail
     return u
