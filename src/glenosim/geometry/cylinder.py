@@ -24,9 +24,95 @@ from ._vector import (
     straight_result,
     sub,
     to_array,
-    unit_or_zero,
     vec,
 )
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def axial_split(p, z):
+    """``(height, in-plane part, its length)`` of ``p`` relative to the unit axis ``z`` (tuples, m)."""
+    h = dot(p, z)
+    v = combine(1.0, p, -h, z)
+    return h, v, norm(v)
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def cylinder_arc(pz, pp, rho, sz, sp, sig, z, R):
+    """Whether p -> s wraps: ``(status, (r, sgn, a, c, phi))`` from the :func:`axial_split` of both ends.
+
+    r: radius used (|R|, or reduced by the source's radius safeguard), m; sgn: turning sense (+1 counter-clockwise
+    about +z); a, c: in-plane tangent lengths from p and s, m; phi: arc angle Q -> T, rad.  The status is
+    ``END_POINT_ON_AXIS``, ``NO_WRAP`` (``R = 0``: the other values are then 0) or wrapped / not wrapped with or
+    without reduced radius.
+    """
+    if rho <= POINT_TOLERANCE or sig <= POINT_TOLERANCE:
+        return st.END_POINT_ON_AXIS, (0.0, 0.0, 0.0, 0.0, 0.0)
+    r = abs(R)
+    if r == 0.0:
+        return st.NO_WRAP, (0.0, 0.0, 0.0, 0.0, 0.0)
+    reduced = False
+    if min(rho, sig) < r:
+        r = min(rho, sig)
+        reduced = True
+    sgn = 1.0 if R >= 0.0 else -1.0
+    a = math.sqrt(max(rho * rho - r * r, 0.0))
+    c = math.sqrt(max(sig * sig - r * r, 0.0))
+    # Arc Q -> T in the prescribed sense: phi = gamma - alpha_p - alpha_s, gamma the angle p -> s in that sense,
+    # alpha = atan2(tangent length, r).  One atan2 of the product of the three unit complex numbers gives phi
+    # modulo 2 pi in (-pi, pi]; phi in [0, pi] (a wrap) is exactly a non-negative result.
+    d = dot(pp, sp)
+    x = sgn * dot(z, cross(pp, sp))
+    A = r * r - a * c
+    B = r * (a + c)
+    phi = math.atan2(x * A - d * B, d * A + x * B)
+    if phi < 0.0:
+        status = st.NO_WRAP_RADIUS_REDUCED if reduced else st.NO_WRAP
+    else:
+        status = st.WRAPPED_RADIUS_REDUCED if reduced else st.WRAPPED
+    return status, (r, sgn, a, c, phi)
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def cylinder_entry(pz, pp, rho, sz, z, arc):
+    """Entry contact point Q of a wrap (relative to the axis point, m) and its in-plane part; ``arc`` from
+    :func:`cylinder_arc`."""
+    r, sgn, a, c, phi = arc
+    q_plane = combine(r * r / (rho * rho), pp, sgn * r * a / (rho * rho), cross(z, pp))
+    unrolled = a + r * phi + c
+    qz = pz + (sz - pz) * a / unrolled if unrolled > 0.0 else pz
+    return add(q_plane, scale(qz, z)), q_plane
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def cylinder_exit(pz, sz, sp, sig, z, arc):
+    """Exit contact point T of a wrap (relative to the axis point, m) and its in-plane part."""
+    r, sgn, a, c, phi = arc
+    t_plane = combine(r * r / (sig * sig), sp, -sgn * r * c / (sig * sig), cross(z, sp))
+    unrolled = a + r * phi + c
+    tz = pz + (sz - pz) * (a + r * phi) / unrolled if unrolled > 0.0 else sz
+    return add(t_plane, scale(tz, z)), t_plane
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def cylinder_wrap(pz, pp, rho, sz, sp, sig, z, arc):
+    """``(length, q, t, tq, tt)`` of a wrap found by :func:`cylinder_arc` (see :func:`cylinder_core`)."""
+    r, sgn, a, c, phi = arc
+    q, _ = cylinder_entry(pz, pp, rho, sz, z, arc)
+    t, _ = cylinder_exit(pz, sz, sp, sig, z, arc)
+    unrolled = a + r * phi + c
+    rise = sz - pz
+    length = math.sqrt(unrolled * unrolled + rise * rise)
+    if length <= POINT_TOLERANCE * POINT_TOLERANCE:
+        return length, q, t, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+    # The unrolled path is one straight line: tangent = (unrolled length along the turning direction, rise) /
+    # length, the turning direction at a contact point being z x its unit in-plane direction.
+    rr = rho * rho
+    ss = sig * sig
+    e_q = combine(-sgn * a / rr, pp, r / rr, cross(z, pp))
+    e_t = combine(sgn * c / ss, sp, r / ss, cross(z, sp))
+    k = sgn * unrolled / length
+    w = rise / length
+    return length, q, t, combine(k, e_q, w, z), combine(k, e_t, w, z)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
@@ -38,52 +124,13 @@ def cylinder_core(p, s, z, R):
     point (``q = p``, ``t = s`` when the path is straight or the wrap failed) and ``tq``/``tt`` the unit path
     tangents there, pointing from p toward s.  Applies the source's radius safeguard.
     """
-    pz = dot(p, z)
-    sz = dot(s, z)
-    pp = combine(1.0, p, -pz, z)
-    sp = combine(1.0, s, -sz, z)
-    rho = norm(pp)
-    sig = norm(sp)
-    if rho <= POINT_TOLERANCE or sig <= POINT_TOLERANCE:
-        return straight_result(st.END_POINT_ON_AXIS, p, s)
-    r = abs(R)
-    if r == 0.0:
-        return straight_result(st.NO_WRAP, p, s)
-    reduced = False
-    if min(rho, sig) < r:
-        r = min(rho, sig)
-        reduced = True
-    sgn = 1.0 if R >= 0.0 else -1.0
-    a = math.sqrt(max(rho * rho - r * r, 0.0))  # in-plane tangent lengths
-    c = math.sqrt(max(sig * sig - r * r, 0.0))
-    # Arc Q -> T in the prescribed sense: phi = gamma - alpha_p - alpha_s, gamma the angle p -> s in that sense,
-    # alpha = atan2(tangent length, r).  One atan2 of the product of the three unit complex numbers gives phi
-    # modulo 2 pi in (-pi, pi]; phi in [0, pi] (a wrap) is exactly a non-negative result.
-    d = dot(pp, sp)
-    x = sgn * dot(z, cross(pp, sp))
-    A = r * r - a * c
-    B = r * (a + c)
-    phi = math.atan2(x * A - d * B, d * A + x * B)
-    if phi < 0.0:
-        return straight_result(st.NO_WRAP_RADIUS_REDUCED if reduced else st.NO_WRAP, p, s)
-    q_plane = combine(r * r / (rho * rho), pp, sgn * r * a / (rho * rho), cross(z, pp))
-    t_plane = combine(r * r / (sig * sig), sp, -sgn * r * c / (sig * sig), cross(z, sp))
-    unrolled = a + r * phi + c
-    rise = sz - pz
-    if unrolled > 0.0:
-        qz = pz + rise * a / unrolled
-        tz = pz + rise * (a + r * phi) / unrolled
-    else:
-        qz = pz
-        tz = sz
-    length = math.sqrt(unrolled * unrolled + rise * rise)
-    q = add(q_plane, scale(qz, z))
-    t = add(t_plane, scale(tz, z))
-    # The unrolled path is one straight line: tangent = (unrolled length along the turning direction, rise).
-    k = sgn * unrolled / r
-    tq = unit_or_zero(combine(k, cross(z, q_plane), rise, z))
-    tt = unit_or_zero(combine(k, cross(z, t_plane), rise, z))
-    return (st.WRAPPED_RADIUS_REDUCED if reduced else st.WRAPPED), length, q, t, tq, tt
+    pz, pp, rho = axial_split(p, z)
+    sz, sp, sig = axial_split(s, z)
+    status, arc = cylinder_arc(pz, pp, rho, sz, sp, sig, z, R)
+    if not st.is_wrapped(status):
+        return straight_result(status, p, s)
+    length, q, t, tq, tt = cylinder_wrap(pz, pp, rho, sz, sp, sig, z, arc)
+    return status, length, q, t, tq, tt
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)

@@ -6,11 +6,12 @@ fixed-point iteration: wrap P -> H over U, take its exit point as G (P if U is i
 its entry point as the new H (S if V is inactive); repeat until H moves less than ``FIXED_POINT_TOLERANCE``.  At
 the fixed point the bridge is tangent to both helices, so the path is a geodesic.  The iteration converges
 linearly at a steady ratio along one direction; after two such passes H is extrapolated to the limit (Aitken's
-delta-squared on the step), which halves the number of passes and leaves the fixed point unchanged.  The iteration starts from
-H = S (the source starts from an arbitrary point on V) and fails with ``NOT_CONVERGED``, rather than silently, after
-``FIXED_POINT_MAX_PASSES`` passes or as soon as H returns to where it was two passes before: near a cylinder's
-180 deg limit the active flags can alternate with no consistent path.  Which cylinders are active is read from
-the last pass.
+delta-squared on the step), which halves the number of passes and leaves the fixed point unchanged.  The
+iteration starts from H = S (the source starts from an arbitrary point on V) and fails with ``NOT_CONVERGED``,
+rather than silently, after ``FIXED_POINT_MAX_PASSES`` passes or as soon as H returns to where it was two passes
+before: near a cylinder's 180 deg limit the active flags can alternate with no consistent path.  Which cylinders
+are active is read from the last pass.  A pass computes only what the next one needs (whether each cylinder
+wraps, U's exit point, V's entry point); lengths and tangents are completed once, from the last pass.
 """
 
 import math
@@ -19,8 +20,16 @@ import numpy as np
 from numba import njit
 
 from . import status as st
-from ._vector import all_finite, combine, distance, dot, norm, store, sub, unit_or_zero, vec
-from .cylinder import cylinder_absolute
+from ._vector import add, all_finite, combine, distance, dot, norm, store, sub, unit_or_zero, vec
+from .cylinder import (
+    axial_input_fault,
+    axial_split,
+    cylinder_absolute,
+    cylinder_arc,
+    cylinder_entry,
+    cylinder_exit,
+    cylinder_wrap,
+)
 
 FIXED_POINT_TOLERANCE = 1e-10  # m (the source's 1e-7 mm)
 FIXED_POINT_MAX_PASSES = 200
@@ -49,6 +58,11 @@ def double_cylinder_absolute(P, S, C1, z1, R1, C2, z2, R2):
     Returns ``(status, length, (q1, t1, q2, t2), (tq1, tt1, tq2, tt2), active1, active2)``: the contact points and
     the unit path tangents there (pointing from P toward S).  An inactive cylinder's contact points collapse onto
     the neighbouring end point (P for U, S for V); a failed wrap returns the straight line.
+
+    Each pass runs the single-cylinder steps of :func:`~glenosim.geometry.cylinder.cylinder_core` that the
+    iteration needs (U's exit point, V's entry point), with the fixed ends split once; the rest of the two wraps is
+    completed from the last pass.  A failure is reported as the first of the per-cylinder checks to fail, in the
+    order of the passes (U's input, U's wrap, V's input, V's wrap).
     """
     straight = distance(P, S)
     line = unit_or_zero(sub(S, P))
@@ -56,28 +70,41 @@ def double_cylinder_absolute(P, S, C1, z1, R1, C2, z2, R2):
     fail_tangents = (line, line, line, line)
     if not (all_finite(P) and all_finite(S) and math.isfinite(R1) and math.isfinite(R2)):
         return st.NON_FINITE_INPUT, straight, fail_points, fail_tangents, False, False
+    fault1, u1 = axial_input_fault(P, S, C1, z1, R1)
+    if fault1:
+        return fault1, straight, fail_points, fail_tangents, False, False
+    fault2, u2 = axial_input_fault(P, S, C2, z2, R2)  # G is finite where P is
+    pz1, pp1, rho1 = axial_split(sub(P, C1), u1)  # U's fixed end
+    sz2, sp2, sig2 = axial_split(sub(S, C2), u2)  # V's fixed end
     H = S
     converged = False
     s1 = s2 = st.NO_WRAP
-    L1 = L2 = 0.0
-    q1 = G = P
-    t2 = S
-    tq1 = tt1 = tq2 = tt2 = line
+    G = H_new = P
+    split1 = (0.0, P, 0.0)  # the varying ends of the last pass: H for U, G for V
+    split2 = (0.0, P, 0.0)
+    arc1 = arc2 = (0.0, 0.0, 0.0, 0.0, 0.0)
+    H_is_S = True  # H is S itself, so U's last wrap was P -> S
     H_before = P  # H two plain passes back, to detect a 2-cycle
     step_before = P  # the previous pass's step of H, for the extrapolation
     have_step = False
     flags_before = (False, False)
     for _ in range(FIXED_POINT_MAX_PASSES):
-        s1, L1, q1, G, tq1, tt1 = cylinder_absolute(P, H, C1, z1, R1)
+        if not all_finite(H):
+            return st.NON_FINITE_INPUT, straight, fail_points, fail_tangents, False, False
+        split1 = axial_split(sub(H, C1), u1)
+        s1, arc1 = cylinder_arc(pz1, pp1, rho1, split1[0], split1[1], split1[2], u1, R1)
         if s1 < 0:
             return s1, straight, fail_points, fail_tangents, False, False
-        if not st.is_wrapped(s1):
-            q1 = G = P
-        s2, L2, H_new, t2, tq2, tt2 = cylinder_absolute(G, S, C2, z2, R2)
+        G = add(cylinder_exit(pz1, split1[0], split1[1], split1[2], u1, arc1)[0], C1) if st.is_wrapped(s1) else P
+        if not all_finite(G):
+            return st.NON_FINITE_INPUT, straight, fail_points, fail_tangents, False, False
+        if fault2:
+            return fault2, straight, fail_points, fail_tangents, False, False
+        split2 = axial_split(sub(G, C2), u2)
+        s2, arc2 = cylinder_arc(split2[0], split2[1], split2[2], sz2, sp2, sig2, u2, R2)
         if s2 < 0:
             return s2, straight, fail_points, fail_tangents, False, False
-        if not st.is_wrapped(s2):
-            H_new = t2 = S
+        H_new = add(cylinder_entry(split2[0], split2[1], split2[2], sz2, u2, arc2)[0], C2) if st.is_wrapped(s2) else S
         step = sub(H_new, H)
         if norm(step) < FIXED_POINT_TOLERANCE:
             converged = True
@@ -101,22 +128,29 @@ def double_cylinder_absolute(P, S, C1, z1, R1, C2, z2, R2):
         step_before = step
         flags_before = flags
         H = H_next
+        H_is_S = not flags[1] and not extrapolated
     if not converged:
         return st.NOT_CONVERGED, straight, fail_points, fail_tangents, False, False
     active1 = st.is_wrapped(s1)
     active2 = st.is_wrapped(s2)
     reduced = _is_reduced(s1) or _is_reduced(s2)
-    if active1 and active2:
+    if active2:
+        L2, _, t2, tq2, tt2 = cylinder_wrap(split2[0], split2[1], split2[2], sz2, sp2, sig2, u2, arc2)
+        t2 = add(t2, C2)
+        if not active1:
+            return s2, L2, (P, P, H_new, t2), (line, line, tq2, tt2), False, True
         # U's path ran P -> G -> H (this pass's target), V's G -> H_new -> S: count the bridge once
+        L1, q1, _, tq1, tt1 = cylinder_wrap(pz1, pp1, rho1, split1[0], split1[1], split1[2], u1, arc1)
         length = L1 - distance(G, H) + L2
-        return _combine_status(reduced, True), length, (q1, G, H_new, t2), (tq1, tt1, tq2, tt2), True, True
+        return _combine_status(reduced, True), length, (add(q1, C1), G, H_new, t2), (tq1, tt1, tq2, tt2), True, True
     if active1:
+        if H_is_S:  # U's last wrap was already the one toward S
+            L1, q1, _, tq1, tt1 = cylinder_wrap(pz1, pp1, rho1, split1[0], split1[1], split1[2], u1, arc1)
+            return s1, L1, (add(q1, C1), G, S, S), (tq1, tt1, line, line), True, False
         s1, L1, q1, G, tq1, tt1 = cylinder_absolute(P, S, C1, z1, R1)
         if s1 < 0 or not st.is_wrapped(s1):
             return s1, straight, fail_points, fail_tangents, False, False
         return s1, L1, (q1, G, S, S), (tq1, tt1, line, line), True, False
-    if active2:
-        return s2, L2, (P, P, H_new, t2), (line, line, tq2, tt2), False, True
     return _combine_status(reduced, False), straight, fail_points, fail_tangents, False, False
 
 
