@@ -27,7 +27,7 @@ from .system import (
 )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def plant(t, x, u, sys):
     """State derivative: qdd = M^-1 (B (F_ff + F_fb) + reserves - C - G)."""
     n = sys.muscles.point_body.shape[0]

@@ -34,7 +34,7 @@ class StateBuffers(NamedTuple):
     G: np.ndarray  # (3,) gravity term, N m
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def state_buffers(n_muscles):
     """Fresh :class:`StateBuffers` for ``n_muscles``."""
     n = n_muscles
@@ -43,7 +43,7 @@ def state_buffers(n_muscles):
                         np.empty((3, n)), np.empty((3, 3)), np.empty(3), np.empty(3))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def state_terms_into(sys, q, qd, out):
     """Fill ``out`` (:class:`StateBuffers`) at state (q rad, qd rad/s); returns the number of failed muscle
     wraps.  No allocation."""
@@ -61,7 +61,7 @@ def state_terms_into(sys, q, qd, out):
     return failures
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def state_terms(sys, q, qd):
     """Moment-arm matrix B (3 x n), M, C, G and the number of failed muscle wraps at state (q, qd), in new arrays.
 
@@ -77,12 +77,12 @@ def state_terms(sys, q, qd):
 MIN_RELATIVE_DET = 1e-12  # det(M) / max|M|^3 below this: M is singular (gimbal lock) for the solve
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):
     return a00 * (a11 * a22 - a12 * a21) - a01 * (a10 * a22 - a12 * a20) + a02 * (a10 * a21 - a11 * a20)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def solve3_into(M, b, out):
     """``out = M^-1 b`` for a 3 x 3 matrix by Cramer's rule (cofactor determinants); NaN (never an exception)
     when M is singular or not finite, so that the integrator reports the state as non-finite with its time and
@@ -103,7 +103,7 @@ def solve3_into(M, b, out):
     out[2] = _det3(M[0, 0], M[0, 1], b[0], M[1, 0], M[1, 1], b[1], M[2, 0], M[2, 1], b[2]) / det
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def solve3(M, b):
     """:func:`solve3_into` into a new array."""
     out = np.empty(3)

@@ -79,7 +79,7 @@ def work_arrays(n_muscles: int) -> WorkArrays:
                       np.full((2, MEMO_SIZE), np.nan))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def state_buffers_of(work, k):
     """:class:`~glenosim.state.StateBuffers` of state ``k`` (:data:`DESIRED` or :data:`ACTUAL`) as views of
     ``work`` (first-axis indexing: C-contiguous, nothing allocated)."""
@@ -154,7 +154,7 @@ def build_system(model: Model, motion_knots, motion_coeffs, *, controller: str =
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def actual_terms_into(sys, q, qd):
     """Fill the :data:`ACTUAL` state terms of ``sys.work`` at the state (q rad, qd rad/s) unless they already
     hold that state (its memo record); returns the number of failed muscle wraps.  No allocation."""

@@ -47,14 +47,14 @@ from .qp import solve_load_sharing
 from .reference import evaluate
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _demand(M, qdd, C, G, out):
     """``out = M qdd + C + G`` (N m)."""
     for i in range(3):
         out[i] = M[i, 0] * qdd[0] + M[i, 1] * qdd[1] + M[i, 2] * qdd[2] + C[i] + G[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def feedforward_into(t, sys):
     """Feedforward at time t (s) into ``sys.work``: the desired state terms, rows Q_D, QD_D, QDD_D (rad, rad/s,
     rad/s^2), FORCE_FF (N) and RESERVE_FF (N m), unless they are already those of time t (the memo record).
@@ -79,7 +79,7 @@ def feedforward_into(t, sys):
     return status, fail_d
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def feedforward(t, sys, force_out, reserve_out):
     """Feedforward forces F_ff (N) and reserves r_ff (N m) at time t (s) along the desired motion (paper Eq. 3).
 
@@ -91,7 +91,7 @@ def feedforward(t, sys, force_out, reserve_out):
     return status, fail_d
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def controller(t, x, sys):
     """Control vector u (layout :func:`glenosim.system.control_layout`) at time t (s) and state x."""
     n = sys.muscles.point_body.shape[0]

@@ -108,7 +108,7 @@ _PROVEN_INFEASIBLE = 1
 _NOT_CONVERGED = 2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _solve_spd3(a00, a01, a02, a11, a12, a22, b0, b1, b2):
     """Solve the symmetric positive definite 3 x 3 system ``A x = b`` by LDL^T, pivots floored at round-off."""
     floor = PIVOT_FLOOR_RTOL * (a00 + a11 + a22)
@@ -126,13 +126,13 @@ def _solve_spd3(a00, a01, a02, a11, a12, a22, b0, b1, b2):
     return x0, x1, x2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _dot_split(b0, b1, b2, base, mu):
     """``b . (base + mu)`` as ``b . base + b . mu``, so that a small ``mu`` is not lost against a large ``base``."""
     return (b0 * base[0] + b1 * base[1] + b2 * base[2]) + (b0 * mu[0] + b1 * mu[1] + b2 * mu[2])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _evaluate(B, D, weights, lo, hi, base, mu, rho, all_free, F):
     """Write ``F = clip(B^T lam / 2w, lo, hi)`` and return the Newton data at ``lam = base + mu``.
 
@@ -186,7 +186,7 @@ def _evaluate(B, D, weights, lo, hi, base, mu, rho, all_free, F):
     return h00, h01, h02, h11, h12, h22, e0, e1, e2, scale, gap, gap_scale
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _clip_integral(c, delta, two_w, lo, hi):
     """``integral_0^delta clip((c + y) / two_w, lo, hi) dy`` (N m), exact, without forming ``c + delta``."""
     if delta == 0.0:
@@ -209,7 +209,7 @@ def _clip_integral(c, delta, two_w, lo, hi):
     return sign * total
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _dual_increment(B, D, weights, lo, hi, base, mu, d0, d1, d2, t, rho):
     """``g(lam + t d) - g(lam)``, ``lam = base + mu``, for the dual with reserve term ``-rho |lam|^2 / 2``."""
     l0, l1, l2 = base[0] + mu[0], base[1] + mu[1], base[2] + mu[2]
@@ -224,7 +224,7 @@ def _dual_increment(B, D, weights, lo, hi, base, mu, d0, d1, d2, t, rho):
     return inc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _line_maximum(B, weights, lo, hi, base, mu, d0, d1, d2, slope, rho):
     """Exact maximiser ``t > 0`` of the dual along ``lam + t d``, given its slope ``slope > 0`` at ``t = 0``.
 
@@ -263,7 +263,7 @@ def _line_maximum(B, weights, lo, hi, base, mu, d0, d1, d2, slope, rho):
     return t
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _newton(B, D, weights, lo, hi, lam, F, shift, rho, prove_infeasible, accept_stall):
     """Semismooth Newton ascent on the dual from ``lam`` (updated in place); ``F`` is left at ``F(lam)``.
 
@@ -311,7 +311,7 @@ def _newton(B, D, weights, lo, hi, lam, F, shift, rho, prove_infeasible, accept_
     return outcome, it
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _valid_input(B, D, weights, lo, hi, reserve_weight, F_out, reserve_out, lam):
     n = weights.shape[0]
     if B.shape[0] != N_DOF or B.shape[1] != n or D.shape[0] != N_DOF or lam.shape[0] != N_DOF:
@@ -334,7 +334,7 @@ def _valid_input(B, D, weights, lo, hi, reserve_weight, F_out, reserve_out, lam)
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def solve_load_sharing(B, D, weights, lo, hi, reserve_weight, lam, F_out, reserve_out):
     """Solve the load-sharing QP, with reserve torques if muscles alone cannot produce ``D``.
 

@@ -69,7 +69,7 @@ _UNIT_SUFFIXES = {"_deg": True, "_rad": False}
 _MOTION_SUFFIXES = (".mot", ".sto", ".csv")
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def evaluate(knots, coeffs, t, q, qd, qdd):
     """Write ``q_d(t)`` (rad), ``qd_d(t)`` (rad/s), ``qdd_d(t)`` (rad/s^2) of a piecewise polynomial into q, qd, qdd.
 

@@ -40,7 +40,7 @@ from ..kinematics.rotations import (
 )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def lump_point_load(mass, com, inertia_com, load_mass, load_point):
     """Lump a point mass rigidly fixed to the arm into the arm's mass, COM and central inertia.
 
@@ -60,7 +60,7 @@ def lump_point_load(mass, com, inertia_com, load_mass, load_point):
     return total, new_com, new_inertia
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def mass_matrix_and_bias(q, qd, mass, com, inertia_com, gravity, gh_jacobian, gh_bias_acceleration):
     """Mass matrix ``M`` (kg m^2), velocity term ``C`` and gravity term ``G`` (N m) of ``M qdd + C + G = tau``.
 
@@ -73,12 +73,12 @@ def mass_matrix_and_bias(q, qd, mass, com, inertia_com, gravity, gh_jacobian, gh
     return M, C, G
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def mass_matrix_and_bias_into(q, qd, mass, com, inertia_com, gravity, gh_jacobian, gh_bias_acceleration, M, C, G):
     """:func:`mass_matrix_and_bias` written into ``M`` (3, 3), ``C`` (3,) and ``G`` (3,); no allocation."""
     R = humerus_rotation_tuple(q)
@@ -147,7 +147,7 @@ def solve_spd(A, b):
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def inverse_dynamics(q, qd, qdd, mass, com, inertia_com, gravity, gh_jacobian, gh_bias_acceleration):
     """Generalized forces ``tau = M qdd + C + G`` (N m) that produce ``qdd`` (rad/s^2); arguments as
     :func:`mass_matrix_and_bias`."""
@@ -155,7 +155,7 @@ def inverse_dynamics(q, qd, qdd, mass, com, inertia_com, gravity, gh_jacobian, g
     return M @ qdd + C + G
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def forward_dynamics(q, qd, tau, mass, com, inertia_com, gravity, gh_jacobian, gh_bias_acceleration):
     """Accelerations ``qdd`` (rad/s^2) solving ``M qdd = tau - C - G``; ``tau`` in N m, other arguments as
     :func:`mass_matrix_and_bias`."""
@@ -163,7 +163,7 @@ def forward_dynamics(q, qd, tau, mass, com, inertia_com, gravity, gh_jacobian, g
     return solve_spd(M, tau - C - G)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def generalized_muscle_matrix(E, gh_jacobian, gh_centre, points, directions):
     """Generalized-force matrix ``B`` (3 x n, m) of ``n`` muscle forces on the humerus: ``tau = B F``.
 
@@ -180,7 +180,7 @@ def generalized_muscle_matrix(E, gh_jacobian, gh_centre, points, directions):
     return B
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def generalized_muscle_matrix_into(E, gh_jacobian, gh_centre, points, directions, B):
     """:func:`generalized_muscle_matrix` written into ``B`` (3, n); ``E`` an array or a tuple matrix (rows).
     No allocation.  The entries of E and J are read once into scalars (indexing a tuple by a loop variable
@@ -207,7 +207,7 @@ def generalized_muscle_matrix_into(E, gh_jacobian, gh_centre, points, directions
         B[2, j] = e02 * mx + e12 * my + e22 * mz + j02 * nx + j12 * ny + j22 * nz
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def com_acceleration(q, qd, qdd, com, gh_jacobian, gh_bias_acceleration):
     """Acceleration of the arm's COM (thorax frame, m/s^2)::
 
@@ -224,7 +224,7 @@ def com_acceleration(q, qd, qdd, com, gh_jacobian, gh_bias_acceleration):
     return gh_jacobian @ qdd + gh_bias_acceleration + np.cross(alpha, r) + np.cross(omega, np.cross(omega, r))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def joint_reaction(q, qd, qdd, mass, com, gravity, gh_jacobian, gh_bias_acceleration, forces, directions):
     """Force the humerus exerts on the glenoid (thorax frame, N), from Newton's law on the arm.
 

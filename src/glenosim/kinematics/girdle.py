@@ -57,7 +57,7 @@ def kinematics_arrays(model: Model) -> KinematicsArrays:
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def elevation_derivatives_tuple(q):
     """Humerothoracic elevation theta(q) (rad), its gradient (3-tuple) and Hessian (3 x 3 tuple matrix) in q; no
     allocation."""
@@ -86,7 +86,7 @@ _TY = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (-1.0, 0.0, 0.0))
 _TZ = ((0.0, -1.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _euler_zyx_derivatives(a, da, dda):
     """R = Rz(a2) Ry(a1) Rx(a0) and its first and second derivatives along a path with rates da, dda (tuple
     matrices, no allocation)."""
@@ -106,7 +106,7 @@ def _euler_zyx_derivatives(a, da, dda):
     return R, R1, mat_lin(1.0, first, 2.0, mixed)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def shoulder_pose(kin, q, qd, body_R, body_origin, J, bias):
     """Fill the bone poses for coordinates ``q`` and the GH centre's Jacobian ``J`` and ``bias`` = Jdot qd.
 

@@ -11,19 +11,19 @@ from numba import njit
 from .rotations import rot_x, rot_y, rot_z
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def girdle_rotation(x, y, z):
     """Clavicle or scapula rotation of the data set's convention, ``Rz(z) Ry(y) Rx(x)`` (angles in rad)."""
     return rot_z(z) @ rot_y(y) @ rot_x(x)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def source_humerus_rotation(zh, yh, zzh):
     """Humerus rotation of the data set's convention, ``Rz(zzh) Ry(yh) Rz(zh)`` (humerus to thorax, rad)."""
     return rot_z(zzh) @ rot_y(yh) @ rot_z(zh)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def chain_pose(R_clavicle, R_scapula, R_humerus, sc_thorax, ac_clavicle, ac_scapula, gh_scapula):
     """Pose of the four bones from the three bone rotations (all relative to the thorax).
 
@@ -45,7 +45,7 @@ def chain_pose(R_clavicle, R_scapula, R_humerus, sc_thorax, ac_clavicle, ac_scap
     return body_R, body_origin
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def pose_from_source_angles(angles, sc_thorax, ac_clavicle, ac_scapula, gh_scapula):
     """Pose from the data set's nine joint angles ``[xc, yc, zc, xs, ys, zs, zh, yh, zzh]`` (rad)."""
     Rc = girdle_rotation(angles[0], angles[1], angles[2])

@@ -85,7 +85,7 @@ def fit_rhythm(rhythm: Rhythm) -> RhythmSpline:
     return RhythmSpline(breaks, taylor, rest, float(rhythm.max_elevation), residual)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def girdle_angles(breaks, coeffs, rest, theta, out, d_out, dd_out):
     """Girdle angles (6,) and their first and second derivatives with respect to elevation at ``theta`` (rad).
 

@@ -34,7 +34,7 @@ COORDINATE_NAMES = ("flexion", "abduction", "external_rotation")
 ISB_ANGLE_NAMES = ("plane_of_elevation", "elevation", "axial_rotation")
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def mat_mul(A, B):
     """Product ``A B`` of 3 x 3 matrices held as tuples of rows (no allocation; also accepts arrays)."""
     return (
@@ -50,7 +50,7 @@ def mat_mul(A, B):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def mat_vec(A, v):
     """Product ``A v`` of a 3 x 3 tuple matrix and a 3-vector (tuple or array), as a tuple."""
     return (
@@ -60,13 +60,13 @@ def mat_vec(A, v):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def mat_transpose(A):
     """Transpose of a 3 x 3 tuple matrix."""
     return ((A[0][0], A[1][0], A[2][0]), (A[0][1], A[1][1], A[2][1]), (A[0][2], A[1][2], A[2][2]))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def mat_lin(ka, A, kb, B):
     """``ka A + kb B`` for 3 x 3 tuple matrices."""
     return (
@@ -76,7 +76,7 @@ def mat_lin(ka, A, kb, B):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def mat_store(out, A):
     """Write the 3 x 3 tuple matrix ``A`` into the float64 (3, 3) array ``out``."""
     for i in range(3):
@@ -84,7 +84,7 @@ def mat_store(out, A):
             out[i, j] = A[i][j]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def mat_array(A):
     """New float64 (3, 3) array from the tuple matrix ``A``."""
     out = np.empty((3, 3))
@@ -92,34 +92,34 @@ def mat_array(A):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def tuple_rot_x(a):
     """:func:`rot_x` as a tuple matrix."""
     c, s = np.cos(a), np.sin(a)
     return ((1.0, 0.0, 0.0), (0.0, c, -s), (0.0, s, c))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def tuple_rot_y(a):
     """:func:`rot_y` as a tuple matrix."""
     c, s = np.cos(a), np.sin(a)
     return ((c, 0.0, s), (0.0, 1.0, 0.0), (-s, 0.0, c))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def tuple_rot_z(a):
     """:func:`rot_z` as a tuple matrix."""
     c, s = np.cos(a), np.sin(a)
     return ((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def humerus_rotation_tuple(q):
     """:func:`humerus_rotation` as a tuple matrix (no allocation)."""
     return mat_mul(mat_mul(tuple_rot_x(q[0]), tuple_rot_y(-q[1])), tuple_rot_z(-q[2]))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def partial_angular_velocities_tuple(q):
     """:func:`partial_angular_velocities` as a tuple matrix (rows; no allocation)."""
     rx = tuple_rot_x(q[0])
@@ -127,7 +127,7 @@ def partial_angular_velocities_tuple(q):
     return ((1.0, -rx[0][1], -rxy[0][2]), (0.0, -rx[1][1], -rxy[1][2]), (0.0, -rx[2][1], -rxy[2][2]))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def partial_angular_velocities_dot_tuple(q, qd):
     """:func:`partial_angular_velocities_dot` as a tuple matrix (rows; no allocation)."""
     rx = tuple_rot_x(q[0])
@@ -141,34 +141,34 @@ def partial_angular_velocities_dot_tuple(q, qd):
     return ((0.0, -c1[0], -c2[0]), (0.0, -c1[1], -c2[1]), (0.0, -c1[2], -c2[2]))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def rot_x(a):
     """Right-handed rotation matrix about x by ``a`` rad."""
     c, s = np.cos(a), np.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def rot_y(a):
     """Right-handed rotation matrix about y by ``a`` rad."""
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def rot_z(a):
     """Right-handed rotation matrix about z by ``a`` rad."""
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def humerus_rotation(q):
     """Humerus-to-thorax rotation matrix for the generalized coordinates ``q`` (rad)."""
     return mat_array(humerus_rotation_tuple(q))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def partial_angular_velocities(q):
     """Matrix ``E(q)`` (3 x 3) with ``omega = E(q) @ qdot``, omega the humerus angular velocity in the thorax frame.
 
@@ -177,13 +177,13 @@ def partial_angular_velocities(q):
     return mat_array(partial_angular_velocities_tuple(q))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def partial_angular_velocities_dot(q, qd):
     """Time derivative of ``E(q)`` along the motion with rates ``qd`` (rad/s)."""
     return mat_array(partial_angular_velocities_dot_tuple(q, qd))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def coordinates_from_rotation(R):
     """Generalized coordinates (rad) of a humerus-to-thorax rotation matrix, with ``|abduction| <= 90 deg``.
 
@@ -200,14 +200,14 @@ def coordinates_from_rotation(R):
 _ISB_FROM_THORAX = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def rotation_from_isb(plane_of_elevation, elevation, axial_rotation):
     """Humerus-to-thorax rotation (thorax axes) from ISB humerothoracic Y-X-Y angles (rad)."""
     r_isb = rot_y(plane_of_elevation) @ rot_x(-elevation) @ rot_y(axial_rotation)
     return _ISB_FROM_THORAX.T @ r_isb @ _ISB_FROM_THORAX
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def isb_from_rotation(R):
     """ISB humerothoracic Y-X-Y angles (plane of elevation, elevation, axial rotation; rad) of a rotation.
 
@@ -224,7 +224,7 @@ def isb_from_rotation(R):
     return np.array([p, e, a])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def humeral_elevation(R):
     """Humerothoracic elevation (rad): the angle between the humeral shaft and the thorax's downward axis."""
     return np.arccos(min(1.0, max(-1.0, R[2, 2])))
