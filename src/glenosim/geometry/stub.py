@@ -10,9 +10,10 @@ or its contact points stay at z > 0; else the path runs as a helix on the cylind
 junction circle and on from W along a great circle of the sphere.
 
 W is where the path has no kink: a root of dL/du (u: helix arc angle past the cylinder contact point), which is
-the source's kink equation.  This kernel scans dL/du over the admissible range, solves every rise through zero by
-Newton's method kept inside its sign-change bracket (so it cannot diverge) and keeps the shortest such path, where
-the source runs one unguarded Newton solve.  When no path exists in the prescribed turning sense (the straight
+the source's kink equation.  This kernel looks for rises of dL/du through zero on a grid over the admissible range,
+solves them by Newton's method kept inside the sign-change bracket (so it cannot diverge) and keeps the shortest
+such path, where the source runs one unguarded Newton solve.  It works on a function with the sign and zeros of
+dL/du that costs one sine (see :func:`junction_core`), whose shape leaves at most one grid interval to solve.  When no path exists in the prescribed turning sense (the straight
 line crosses the stub near the junction on the forbidden side), the source solves again in the opposite sense;
 so does this kernel (a cylinder wrap with both contacts at z <= 0, else a junction path) and flags the result
 ``WRAPPED_OPPOSITE_SENSE``.  Radius safeguard as in the source: |R| is reduced to the smallest distance of an end
@@ -36,7 +37,6 @@ from ._vector import (
     straight_result,
     sub,
     to_array,
-    unit_or_zero,
     vec,
 )
 from .cylinder import axial_input_fault, cylinder_core, relative_to_absolute
@@ -45,34 +45,24 @@ from .sphere import sphere_core
 # Junction solve: stop when the bracket on the helix arc angle is narrower than this, rad.
 JUNCTION_TOLERANCE = 1e-13
 JUNCTION_MAX_ITERATIONS = 200
-# Samples of dL/du over the helix arc range searched for rises through zero.
+# Grid on the helix arc range [0, u_h] whose intervals are searched for rises of dL/du through zero.
 JUNCTION_SCAN = 32
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _junction_slope(u, a, r, lz, hz, sig, u_h):
-    """dL/du / r and its derivative for the helix-then-great-circle path (see :func:`junction_core`).
-
-    The helix term is the cosine of the helix's slope, the sphere term minus that of the great circle at W.
-    Where a term is 0/0 (the helix starting at l on the junction plane; W at h's azimuth with h on the junction
-    plane) it takes its limit from the admissible side: 1 and 0.
-    """
-    A = a + r * u
-    sw = math.hypot(A, lz)
+def _junction_key(u, a, r, hz, k, u_h):
+    """``(key, dkey/du)`` with key(u) = hz (a + r u) + k sin(u - u_h): the sign and zeros of dL/du (see
+    :func:`junction_core`; ``k`` = sig |l_z|)."""
     d = u - u_h
-    sd = math.sin(d)
-    sv = math.hypot(hz, sig * sd)
-    helix, d_helix = (A / sw, r * (lz / sw) ** 2 / sw) if sw > 0.0 else (1.0, 0.0)
-    sphere, d_sphere = (sig * sd / sv, sig * math.cos(d) * (hz / sv) ** 2 / sv) if sv > 0.0 else (0.0, 0.0)
-    return helix + sphere, d_helix + d_sphere
+    return hz * (a + r * u) + k * math.sin(d), hz * r + k * math.cos(d)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _bracketed_root(lo, hi, a, r, lz, hz, sig, u_h):
-    """Root of the slope in [lo, hi] where it goes from negative to non-negative: (converged, u)."""
+def _bracketed_root(lo, hi, a, r, hz, k, u_h):
+    """Root of the key in [lo, hi], where it goes from negative to non-negative: (converged, u)."""
     u = 0.5 * (lo + hi)
     for _ in range(JUNCTION_MAX_ITERATIONS):
-        g, dg = _junction_slope(u, a, r, lz, hz, sig, u_h)
+        g, dg = _junction_key(u, a, r, hz, k, u_h)
         if g < 0.0:
             lo = u
         else:
@@ -89,12 +79,13 @@ def _bracketed_root(lo, hi, a, r, lz, hz, sig, u_h):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _sphere_arc(theta_w, e1, e2, r, h):
-    """Junction point W at azimuth ``theta_w`` and the great-circle angle from W to the tangent point seen from h."""
+def _sphere_arc(theta_w, e1, e2, r, h, alpha_h):
+    """Junction point W at azimuth ``theta_w``, the normal W x h of its great circle, and the great-circle angle
+    from W to the tangent point seen from h (``alpha_h``: the angle between C-h and C-tangent point)."""
     w = combine(r * math.cos(theta_w), e1, r * math.sin(theta_w), e2)
-    h_len = norm(h)
-    alpha_h = math.atan2(math.sqrt(max(h_len * h_len - r * r, 0.0)), r)
-    return w, math.atan2(norm(cross(w, h)), dot(w, h)) - alpha_h
+    normal = cross(w, h)
+    normal_len = norm(normal)
+    return w, normal, normal_len, math.atan2(normal_len, dot(w, h)) - alpha_h
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
@@ -105,8 +96,16 @@ def junction_core(l, h, z, r, sgn):
     Points relative to C (tuples, m); ``r`` > 0 the radius, no end point inside.  With ``u`` the helix arc
     angle and A = a + r u its unrolled in-plane length (a: in-plane tangent length from l), the length is
     L(u) = sqrt(A^2 + l_z^2) + r (psi(u) - alpha_h) + sqrt(|h|^2 - r^2), psi the angle W-C-h.  dL/du = 0 is the
-    no-kink condition.  The slope is sampled at ``JUNCTION_SCAN`` points on [0, u_h] (u_h: azimuth of h), each
-    rise through zero is solved, and the shortest valid (non-negative sphere arc) junction is kept.
+    no-kink condition.  dL/du / r = A / sqrt(A^2 + l_z^2) + sig sin(d) / sqrt(h_z^2 + sig^2 sin^2 d), with
+    d = u - u_h (u_h: azimuth of h past the cylinder contact point, sig: in-plane distance of h); as A >= 0 and
+    h_z > 0, squaring shows it has the sign and zeros of key(u) = h_z A + k sin(d), k = sig |l_z|, a line plus a
+    sinusoid.  Its slope h_z r + k cos(d) makes it increase for d in [-theta, 0], theta = acos(-h_z r / k) (all
+    of [0, u_h] if k <= h_z r), decrease on (theta - 2 pi, -theta), and it is non-negative for d <= -pi.
+
+    The rises of dL/du through zero between consecutive points of the grid u_h i / ``JUNCTION_SCAN`` are solved
+    and the shortest valid (non-negative sphere arc) junction is kept.  By the shape of the key there is at most
+    one such rise: in the grid interval ending at the first grid point i_c of the increasing piece, or between
+    i_c and u_h; so only those three grid points are evaluated.
     Returns ``(status, length, q, t, tq, tt)``: cylinder contact point q, sphere contact point t and the unit path
     tangents there (pointing from l toward h); ``NO_JUNCTION`` if there is none.
     """
@@ -127,43 +126,45 @@ def junction_core(l, h, z, r, sgn):
     u_h = sgn * theta_h - alpha_l  # in (-3 pi / 2, pi]
     if u_h < 0.0:
         u_h += 2.0 * math.pi
-    c = math.sqrt(max(dot(h, h) - r * r, 0.0))
-    best_u = -1.0
-    best_length = math.inf
-    lo = 0.0
-    g_lo, _ = _junction_slope(lo, a, r, lz, hz, sig, u_h)
-    for i in range(1, JUNCTION_SCAN + 1):
-        hi = u_h * i / JUNCTION_SCAN
-        g_hi, _ = _junction_slope(hi, a, r, lz, hz, sig, u_h)
-        if g_lo < 0.0 <= g_hi:
-            converged, u = _bracketed_root(lo, hi, a, r, lz, hz, sig, u_h)
-            if not converged:
-                return straight_result(st.NOT_CONVERGED, l, h)
-            A = a + r * u
-            _, phi_sphere = _sphere_arc(sgn * (alpha_l + u), e1, e2, r, h)
-            length = math.sqrt(A * A + lz * lz) + r * phi_sphere + c
-            if phi_sphere >= 0.0 and length < best_length:
-                best_u = u
-                best_length = length
-        lo = hi
-        g_lo = g_hi
-    if best_u < 0.0:
+    h_len = norm(h)
+    alpha_h = math.atan2(math.sqrt(max(h_len * h_len - r * r, 0.0)), r)
+    c = math.sqrt(max(dot(h, h) - r * r, 0.0))  # = |h| sin(alpha_h), m
+    k = sig * abs(lz)
+    i_c = 0
+    if k > hz * r:
+        u_c = u_h - math.acos(-hz * r / k)
+        while i_c < JUNCTION_SCAN and u_h * i_c / JUNCTION_SCAN < u_c:
+            i_c += 1
+    lo = u_h * i_c / JUNCTION_SCAN
+    key_lo = _junction_key(lo, a, r, hz, k, u_h)[0]
+    before = u_h * (i_c - 1) / JUNCTION_SCAN
+    if i_c > 0 and _junction_key(before, a, r, hz, k, u_h)[0] < 0.0 <= key_lo:
+        converged, u = _bracketed_root(before, lo, a, r, hz, k, u_h)
+    elif key_lo < 0.0 <= _junction_key(u_h, a, r, hz, k, u_h)[0]:
+        converged, u = _bracketed_root(lo, u_h, a, r, hz, k, u_h)
+    else:
         return straight_result(st.NO_JUNCTION, l, h)
-    u = best_u
+    if not converged:
+        return straight_result(st.NOT_CONVERGED, l, h)
+    w, normal, normal_len, phi_sphere = _sphere_arc(sgn * (alpha_l + u), e1, e2, r, h, alpha_h)
+    if phi_sphere < 0.0:
+        return straight_result(st.NO_JUNCTION, l, h)
     A = a + r * u
-    theta_q = sgn * alpha_l
-    w, _ = _sphere_arc(sgn * (alpha_l + u), e1, e2, r, h)
-    q_height = lz * r * u / A if A > 0.0 else lz
-    q_plane = combine(r * math.cos(theta_q), e1, r * math.sin(theta_q), e2)
-    q = add(q_plane, scale(q_height, z))
-    alpha_h = math.atan2(c, r)
-    hh = scale(1.0 / norm(h), h)
+    helix = math.sqrt(A * A + lz * lz)
+    length = helix + r * phi_sphere + c
+    # cylinder contact point at azimuth sgn alpha_l: cos alpha_l = r / rho, sin alpha_l = a / rho
+    q_plane = combine(r * r / rho, e1, sgn * r * a / rho, e2)
+    q = add(q_plane, scale(lz * r * u / A if A > 0.0 else lz, z))
+    # sphere contact point: at angle alpha_h from C-h in the great circle's plane (cos = r/|h|, sin = c/|h|)
+    hh = scale(1.0 / h_len, h)
     m = combine(1.0, w, -dot(w, hh), hh)  # in the great circle's plane, normal to h (zero if W is on C-h)
     m_len = norm(m)
-    t = combine(r * math.cos(alpha_h), hh, r * math.sin(alpha_h) / m_len if m_len > 0.0 else 0.0, m)
-    tq = unit_or_zero(combine(sgn * A / r, cross(z, q_plane), -lz, z))
-    tt = unit_or_zero(cross(unit_or_zero(cross(w, h)), t))
-    return st.WRAPPED, best_length, q, t, tq, tt
+    t = combine(r * r / h_len, hh, r * c / (h_len * m_len) if m_len > 0.0 else 0.0, m)
+    # unit tangents: the helix rises by -l_z over the unrolled A (|z x q_plane| = r); on the great circle
+    # (normal n, |t| = r) the tangent is n x t / r
+    tq = combine(sgn * A / (r * helix), cross(z, q_plane), -lz / helix, z) if helix > 0.0 else (0.0, 0.0, 0.0)
+    tt = scale(1.0 / (normal_len * r), cross(normal, t)) if normal_len > 0.0 else (0.0, 0.0, 0.0)
+    return st.WRAPPED, length, q, t, tq, tt
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
