@@ -14,7 +14,7 @@ from numba import njit
 
 from ..model.spec import GH_FIXED_IN_THORAX, Model
 from .pose import chain_pose, girdle_rotation
-from .rhythm import fit_rhythm, girdle_angles
+from .rhythm import fit_rhythm, girdle_angle, rhythm_segment
 from .rotations import (
     humerus_rotation_tuple,
     mat_lin,
@@ -107,18 +107,25 @@ def _euler_zyx_derivatives(a, da, dda):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
+def _girdle_bone(kin, segment, first):
+    """Rotation of the girdle bone whose Z-Y-X angles are girdle angles ``first .. first + 2`` and its first and
+    second derivatives along the elevation path (:func:`_euler_zyx_derivatives`; tuple matrices, no allocation)."""
+    a0 = girdle_angle(kin.coeffs, kin.rest, segment, first)
+    a1 = girdle_angle(kin.coeffs, kin.rest, segment, first + 1)
+    a2 = girdle_angle(kin.coeffs, kin.rest, segment, first + 2)
+    return _euler_zyx_derivatives((a0[0], a1[0], a2[0]), (a0[1], a1[1], a2[1]), (a0[2], a1[2], a2[2]))
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
 def shoulder_pose(kin, q, qd, body_R, body_origin, J, bias):
     """Fill the bone poses for coordinates ``q`` and the GH centre's Jacobian ``J`` and ``bias`` = Jdot qd.
 
     Returns the humerothoracic elevation (rad).
     """
     theta, grad, hess = elevation_derivatives_tuple(q)
-    ang = np.empty(6)
-    d_ang = np.empty(6)
-    dd_ang = np.empty(6)
-    girdle_angles(kin.breaks, kin.coeffs, kin.rest, theta, ang, d_ang, dd_ang)
-    Rc, Rc1, Rc2 = _euler_zyx_derivatives(ang[:3], d_ang[:3], dd_ang[:3])
-    Rs, Rs1, Rs2 = _euler_zyx_derivatives(ang[3:], d_ang[3:], dd_ang[3:])
+    segment = rhythm_segment(kin.breaks, theta)
+    Rc, Rc1, Rc2 = _girdle_bone(kin, segment, 0)  # clavicle: girdle angles 0-2
+    Rs, Rs1, Rs2 = _girdle_bone(kin, segment, 3)  # scapula: 3-5
     body_R[0] = 0.0
     for i in range(3):
         body_R[0, i, i] = 1.0

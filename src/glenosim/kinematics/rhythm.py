@@ -86,36 +86,43 @@ def fit_rhythm(rhythm: Rhythm) -> RhythmSpline:
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def girdle_angles(breaks, coeffs, rest, theta, out, d_out, dd_out):
-    """Girdle angles (6,) and their first and second derivatives with respect to elevation at ``theta`` (rad).
-
-    Below the first break: the rest angles, zero derivatives.  Beyond the last: linear continuation.
-    """
+def rhythm_segment(breaks, theta):
+    """Where elevation ``theta`` (rad) falls on the spline: ``(below, i, x, beyond)`` -- below the first break,
+    else the piece i, the offset x (rad) in it and the distance beyond the last break (rad, 0 inside)."""
     n = breaks.shape[0] - 1
     if theta <= breaks[0]:
-        out[:] = rest
-        d_out[:] = 0.0
-        dd_out[:] = 0.0
-        return
-    beyond = 0.0
+        return True, 0, 0.0, 0.0
     if theta >= breaks[n]:
-        i = n - 1
-        beyond = theta - breaks[n]
-        x = breaks[n] - breaks[i]
-    else:
-        i = np.searchsorted(breaks, theta, side="right") - 1
-        x = theta - breaks[i]
+        return False, n - 1, breaks[n] - breaks[n - 1], theta - breaks[n]
+    i = np.searchsorted(breaks, theta, side="right") - 1
+    return False, i, theta - breaks[i], 0.0
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def girdle_angle(coeffs, rest, segment, a):
+    """Girdle angle ``a`` (rad) and its first and second derivatives with respect to elevation on ``segment``
+    (:func:`rhythm_segment`).  Below the first break: the rest angle, zero derivatives.  Beyond the last: linear
+    continuation."""
+    below, i, x, beyond = segment
+    if below:
+        return rest[a], 0.0, 0.0
+    top = coeffs[i, 5, a]
+    v = top
+    dv = 5.0 * top
+    ddv = 20.0 * top
+    for k in range(4, -1, -1):
+        v = v * x + coeffs[i, k, a]
+    for k in range(4, 0, -1):
+        dv = dv * x + k * coeffs[i, k, a]
+    for k in range(4, 1, -1):
+        ddv = ddv * x + k * (k - 1) * coeffs[i, k, a]
+    return rest[a] + v + dv * beyond, dv, ddv if beyond == 0.0 else 0.0
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def girdle_angles(breaks, coeffs, rest, theta, out, d_out, dd_out):
+    """Girdle angles (6,) and their first and second derivatives with respect to elevation at ``theta`` (rad),
+    written into the three arrays (:func:`girdle_angle` for each)."""
+    segment = rhythm_segment(breaks, theta)
     for a in range(6):
-        c = coeffs[i, :, a]
-        v = c[5]
-        dv = 5.0 * c[5]
-        ddv = 20.0 * c[5]
-        for k in range(4, -1, -1):
-            v = v * x + c[k]
-        for k in range(4, 0, -1):
-            dv = dv * x + k * c[k]
-        for k in range(4, 1, -1):
-            ddv = ddv * x + k * (k - 1) * c[k]
-        out[a] = rest[a] + v + dv * beyond
-        d_out[a] = dv
-        dd_out[a] = ddv if beyond == 0.0 else 0.0
+        out[a], d_out[a], dd_out[a] = girdle_angle(coeffs, rest, segment, a)
