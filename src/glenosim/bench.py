@@ -19,6 +19,7 @@ PCSA scalings on 1 and 2 worker processes).  Module-level imports stay light: th
 build its parser.
 """
 
+import dataclasses
 import json
 import os
 import shutil
@@ -40,8 +41,12 @@ PAPER_S = {
     ("ff", 1e-4): PAPER_FF_1E4_S,
     ("ff", 1e-5): PAPER_FF_1E5_S,
 }
-SCENARIOS = (("ff+fb", 0.01), ("ff+fb", 0.1), ("ff", 0.01), ("ff", 1e-4), ("ff", 1e-5))
-SINGLE_RUN = {("ff", 1e-5)}  # 720,000 steps: measured once
+SCENARIOS = (("ff+fb", 0.01, "default"), ("ff+fb", 0.1, "default"), ("ff", 0.01, "default"), ("ff", 1e-4, "default"),
+             ("ff", 1e-5, "default"), ("ff", 1e-5, "source"))
+"""(controller, step s, arm): ``default`` the default model; ``source`` the same with the arm the source code used
+(:func:`glenosim.reproduce.source_arm_model`), on which FF-only at 1e-5 s completes all 720,000 steps as the
+paper's run did (with the default arm it leaves the motion at 2.7 s)."""
+SINGLE_RUN = {("ff", 1e-5, "default"), ("ff", 1e-5, "source")}  # 720,000 steps: measured once
 COLD_START_DURATION_S = 0.1  # s simulated by the cold-start and compile runs
 PAPER_DURATION_S = 7.2  # s, the paper's motion
 BATCH_SIMULATIONS = 8
@@ -57,16 +62,21 @@ def add_arguments(parser):
                         help="skip the 1e-5 s run (720,000 steps) and the first-ever compile")
 
 
-def simulation_row(controller: str, step: float, repeats: int) -> dict:
-    """Median timing of the paper's motion with ``controller`` at the fixed ``step`` (s)."""
+def simulation_row(controller: str, step: float, repeats: int, arm: str = "default") -> dict:
+    """Median timing of the paper's motion with ``controller`` at the fixed ``step`` (s) on the ``arm``
+    (:data:`SCENARIOS`)."""
+    from .model.load import load_model
+    from .reproduce import source_arm_model
     from .simulate import Settings, simulate
 
+    model = load_model("default")
+    model = source_arm_model(model) if arm == "source" else model
     settings = Settings(controller=controller, step=step)
-    simulate(settings=settings)  # compile or load the cache
+    simulate(model, settings=dataclasses.replace(settings, duration=COLD_START_DURATION_S))  # compile or load cache
     walls, totals, rhs = [], [], 0
     for _ in range(repeats):
         start = time.perf_counter()
-        result = simulate(settings=settings)
+        result = simulate(model, settings=settings)
         totals.append(time.perf_counter() - start)
         walls.append(result.counters["wall_time_s"])
         rhs = result.counters["rhs_calls"]
@@ -75,7 +85,7 @@ def simulation_row(controller: str, step: float, repeats: int) -> dict:
     simulated = float(result.time[-1]) if result.time.size else 0.0
     # a run that stops early (FF-only drifts until the state limit) is compared per simulated second
     full_run_wall = wall * PAPER_DURATION_S / simulated if simulated > 0 else None
-    return dict(kind="simulation", controller=controller, step_s=step, repeats=repeats, wall_s_median=wall,
+    return dict(kind="simulation", controller=controller, step_s=step, arm=arm, repeats=repeats, wall_s_median=wall,
                 total_s_median=statistics.median(totals), simulated_s=simulated, rhs_calls=rhs,
                 rhs_per_s=rhs / wall, us_per_rhs=wall / rhs * 1e6, paper_s=paper,
                 paper_ratio=paper / full_run_wall if paper and full_run_wall else None, status=result.status)
@@ -171,12 +181,12 @@ def _fmt(value, spec):
 
 def table(rows: list[dict]) -> str:
     """The rows as a plain-text table."""
-    head = (f"{'scenario':<26} {'wall s':>9} {'total s':>9} {'sim s':>6} {'RHS/s':>10} {'us/RHS':>8} "
+    head = (f"{'scenario':<34} {'wall s':>9} {'total s':>9} {'sim s':>6} {'RHS/s':>10} {'us/RHS':>8} "
             f"{'paper s':>9} {'x paper':>9}  status")
     lines = [head, "-" * len(head)]
     for r in rows:
         if r["kind"] == "simulation":
-            name = f"{r['controller'].upper()} h={r['step_s']:g} s"
+            name = f"{r['controller'].upper()} h={r['step_s']:g} s" + (", source arm" if r["arm"] == "source" else "")
         elif r["kind"] == "batch":
             name = (f"batch {r['simulations']} x FF+FB, {r['workers']} wk")
         else:
@@ -184,7 +194,7 @@ def table(rows: list[dict]) -> str:
         extra = ""
         if r["kind"] == "batch":
             extra = f"  {r['simulations_per_s']:.2f} sim/s, x{r['scaling_vs_1_worker']:.2f} vs 1 worker"
-        lines.append(f"{name:<26} {r['wall_s_median']:>9.4f} {r['total_s_median']:>9.4f} "
+        lines.append(f"{name:<34} {r['wall_s_median']:>9.4f} {r['total_s_median']:>9.4f} "
                      f"{_fmt(r.get('simulated_s'), '6.2f'):>6} "
                      f"{_fmt(r['rhs_per_s'], '10.3g'):>10} {_fmt(r['us_per_rhs'], '8.2f'):>8} "
                      f"{_fmt(r['paper_s'], '9.4g'):>9} {_fmt(r['paper_ratio'], '9.3g'):>9}  {r['status']}{extra}")
@@ -196,11 +206,12 @@ def table(rows: list[dict]) -> str:
 def run_all(repeats: int = 3, quick: bool = False, progress=print) -> list[dict]:
     """Every row of the bench table."""
     rows = []
-    for controller, step in SCENARIOS:
-        if quick and (controller, step) in SINGLE_RUN:
+    for scenario in SCENARIOS:
+        if quick and scenario in SINGLE_RUN:
             continue
-        progress(f"timing {controller} at h = {step:g} s ...")
-        rows.append(simulation_row(controller, step, 1 if (controller, step) in SINGLE_RUN else repeats))
+        controller, step, arm = scenario
+        progress(f"timing {controller} at h = {step:g} s, {arm} arm ...")
+        rows.append(simulation_row(controller, step, 1 if scenario in SINGLE_RUN else repeats, arm))
     progress("timing cold start" + ("" if quick else " and first-ever compile (about a minute)") + " ...")
     rows += process_rows(repeats, compile_too=not quick)
     progress("timing batch throughput ...")

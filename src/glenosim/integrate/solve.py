@@ -222,8 +222,8 @@ def _run(kernel, plant, controller, params, x0, t0, args, use_numba):
     call_args = (plant, controller) + args
     if not use_numba:
         return kernel.py_func(*call_args)
-    signature = (types.FunctionType(plant_sig), types.FunctionType(controller_sig)) + tuple(
-        numba.typeof(v) for v in args
+    signature = (types.FunctionType(plant_sig), types.FunctionType(controller_sig), param_type) + tuple(
+        numba.typeof(v) for v in args[1:]  # args[0] is params, typed above (a system's type takes ~1 ms)
     )
     return kernel.compile(signature)(*call_args)
 
