@@ -56,6 +56,7 @@ def plant(t, x, u, sys):
             torque += B[i, j] * force[j]
         demand[i] = torque + tau[i] - C[i] - G[i]
     xdot = np.empty(6)
-    xdot[:3] = qd
+    for i in range(3):  # element loops, not slice assignment: no shape-check exception path in the kernel
+        xdot[i] = qd[i]
     solve3_into(w.M[ACTUAL], demand, xdot[3:])
     return xdot

@@ -100,8 +100,10 @@ def controller(t, x, sys):
     u = np.zeros(2 * n + 9)
     status_ff, fail_d = feedforward_into(t, sys)
     force_ff, reserve_ff = mvec[FORCE_FF], vec[RESERVE_FF]
-    u[:n] = force_ff
-    u[2 * n:2 * n + 3] = reserve_ff
+    for j in range(n):  # element loops, not slice assignment: no shape-check exception path in the kernel
+        u[j] = force_ff[j]
+    for i in range(3):
+        u[2 * n + i] = reserve_ff[i]
     u[2 * n + 6] = status_ff
     u[2 * n + 8] = fail_d
     if sys.controller == CONTROLLER_FF:
@@ -135,8 +137,10 @@ def controller(t, x, sys):
             hi[j] = sys.force_max[j] - force_ff[j]
         status_fb, _ = solve_load_sharing(B, demand, sys.weights, lo, hi, sys.reserve_weight, lam, force_fb,
                                           reserve_fb)
-        u[n:2 * n] = force_fb
-        u[2 * n + 3:2 * n + 6] = reserve_fb
+        for j in range(n):
+            u[n + j] = force_fb[j]
+        for i in range(3):
+            u[2 * n + 3 + i] = reserve_fb[i]
     u[2 * n + 7] = status_fb
     u[2 * n + 8] = fail_d + fail
     return u
