@@ -60,11 +60,13 @@ def cylinder_arc(pz, pp, rho, sz, sp, sig, z, R):
     # Arc Q -> T in the prescribed sense: phi = gamma - alpha_p - alpha_s, gamma the angle p -> s in that sense,
     # alpha = atan2(tangent length, r).  One atan2 of the product of the three unit complex numbers gives phi
     # modulo 2 pi in (-pi, pi]; phi in [0, pi] (a wrap) is exactly a non-negative result.
+    # A negative sine part already means phi < 0.
     d = dot(pp, sp)
     x = sgn * dot(z, cross(pp, sp))
     A = r * r - a * c
     B = r * (a + c)
-    phi = math.atan2(x * A - d * B, d * A + x * B)
+    y = x * A - d * B
+    phi = math.atan2(y, d * A + x * B) if y >= 0.0 else -1.0
     if phi < 0.0:
         status = st.NO_WRAP_RADIUS_REDUCED if reduced else st.NO_WRAP
     else:

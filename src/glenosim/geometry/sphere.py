@@ -22,7 +22,6 @@ from ._vector import (
     straight_result,
     sub,
     to_array,
-    unit_or_zero,
     vec,
 )
 
@@ -54,21 +53,28 @@ def sphere_core(p, s, R):
     c = math.sqrt(max(sig * sig - r * r, 0.0))
     normal = cross(p, s)
     n_len = norm(normal)
-    # arc Q -> T: phi = gamma - alpha_p - alpha_s in (-pi, pi), by one atan2 as in cylinder_core
+    # arc Q -> T: phi = gamma - alpha_p - alpha_s in (-pi, pi), by one atan2 as in cylinder_core; a negative
+    # sine part already means phi < 0
     d = dot(p, s)
     A = r * r - a * c
     B = r * (a + c)
-    phi = math.atan2(n_len * A - d * B, d * A + n_len * B)
+    y = n_len * A - d * B
+    phi = math.atan2(y, d * A + n_len * B) if y >= 0.0 else -1.0
     if phi < 0.0:
         return straight_result(st.NO_WRAP_RADIUS_REDUCED if reduced else st.NO_WRAP, p, s)
     if n_len <= COLLINEAR_SINE * rho * sig:
         return straight_result(st.COLLINEAR, p, s)
     nh = scale(1.0 / n_len, normal)
-    q = combine(r * r / (rho * rho), p, r * a / (rho * rho), cross(nh, p))
-    t = combine(r * r / (sig * sig), s, -r * c / (sig * sig), cross(nh, s))
+    rr = rho * rho
+    ss = sig * sig
+    np_ = cross(nh, p)
+    ns = cross(nh, s)
+    q = combine(r * r / rr, p, r * a / rr, np_)
+    t = combine(r * r / ss, s, -r * c / ss, ns)
     length = a + r * phi + c
-    tq = unit_or_zero(cross(nh, q))
-    tt = unit_or_zero(cross(nh, t))
+    # unit tangents n x (unit contact direction), the contact directions being q / r and t / r
+    tq = combine(-a / rr, p, r / rr, np_)
+    tt = combine(c / ss, s, r / ss, ns)
     return (st.WRAPPED_RADIUS_REDUCED if reduced else st.WRAPPED), length, q, t, tq, tt
 
 

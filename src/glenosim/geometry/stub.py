@@ -59,16 +59,25 @@ def _junction_key(u, a, r, hz, k, u_h):
 
 @njit(cache=True, error_model="numpy", forceinline=True)
 def _bracketed_root(lo, hi, a, r, hz, k, u_h):
-    """Root of the key in [lo, hi], where it goes from negative to non-negative: (converged, u)."""
-    u = 0.5 * (lo + hi)
+    """Root of the key in [lo, hi], where it goes from negative to non-negative: (converged, u).
+
+    Newton's method from ``hi``, kept inside the bracket (a step that leaves it is replaced by bisection).  The key
+    is convex where it is searched (second derivative -k sin(d) >= 0 for d in [-pi, 0]), so from the right the
+    steps approach the root monotonically.
+    """
+    u = hi
     for _ in range(JUNCTION_MAX_ITERATIONS):
         g, dg = _junction_key(u, a, r, hz, k, u_h)
+        if g == 0.0:
+            return True, u
         if g < 0.0:
             lo = u
         else:
             hi = u
         if hi - lo <= JUNCTION_TOLERANCE:
             return True, 0.5 * (lo + hi)
+        if dg > 0.0 and abs(g) <= JUNCTION_TOLERANCE * dg:
+            return True, u - g / dg  # a Newton step this small may round to no move at all
         u_new = u - g / dg if dg > 0.0 else 0.5 * (lo + hi)
         if not (lo < u_new < hi):
             u_new = 0.5 * (lo + hi)
