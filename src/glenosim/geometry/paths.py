@@ -193,10 +193,6 @@ def evaluate(body_R, body_origin, arrays: MuscleArrays) -> MuscleGeometry:
     Raises ValueError for an obstacle type code that is none of the ``OBSTACLE_*`` codes (the compiled kernel
     reports it as ``UNKNOWN_OBSTACLE``).
     """
-    known = np.isin(arrays.obstacle_type, tuple(OBSTACLE_TYPE_CODES.values()))
-    if not known.all():
-        raise ValueError(f"MuscleArrays.obstacle_type: expected one of {sorted(OBSTACLE_TYPE_CODES.values())}, "
-                         f"found {arrays.obstacle_type[~known].tolist()}")
     n = len(arrays.obstacle_type)
     out = MuscleGeometry(np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty(n, np.int64))
     muscle_geometry(
@@ -209,6 +205,10 @@ def evaluate(body_R, body_origin, arrays: MuscleArrays) -> MuscleGeometry:
         out.direction,
         out.status,
     )
+    if st.UNKNOWN_OBSTACLE in out.status.tolist():
+        bad = sorted(set(arrays.obstacle_type[out.status == st.UNKNOWN_OBSTACLE].tolist()))
+        raise ValueError(f"MuscleArrays.obstacle_type: expected one of {sorted(OBSTACLE_TYPE_CODES.values())}, "
+                         f"found {bad}")
     return out
 
 
