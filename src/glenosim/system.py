@@ -155,6 +155,22 @@ def build_system(model: Model, motion_knots, motion_coeffs, *, controller: str =
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
+def holds_actual_state(work, x):
+    """True when the :data:`ACTUAL` state terms of ``work`` are those of the state ``x = (q, qd)``."""
+    memo = work.memo[ACTUAL]
+    held = True
+    for i in range(6):
+        held = held and memo[i] == x[i]
+    return held
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def holds_feedforward(work, t):
+    """True when the feedforward in ``work`` is that of time t (s)."""
+    return work.memo[DESIRED, 0] == t
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
 def actual_terms_into(sys, q, qd):
     """Fill the :data:`ACTUAL` state terms of ``sys.work`` at the state (q rad, qd rad/s) unless they already
     hold that state (its memo record); returns the number of failed muscle wraps.  No allocation."""
@@ -164,6 +180,14 @@ def actual_terms_into(sys, q, qd):
         held = held and memo[i] == q[i] and memo[3 + i] == qd[i]
     if held:
         return int(memo[MEMO_WRAP_FAILURES])
+    return _compute_actual_terms(sys, q, qd)
+
+
+@njit(cache=True, error_model="numpy")
+def _compute_actual_terms(sys, q, qd):
+    """The miss path of :func:`actual_terms_into`, kept out of line: inlined, its reference counting of the
+    system's arrays costs the plant about 0.5 us on every call, also when the memo holds the state."""
+    memo = sys.work.memo[ACTUAL]
     memo[0] = np.nan  # empty until the terms are complete
     failures = state_terms_into(sys, q, qd, state_buffers_of(sys.work, ACTUAL))
     for i in range(3):

@@ -32,6 +32,7 @@ from ..system import (
     LO,
     MEMO_FF_QP_STATUS,
     MEMO_FF_WRAP_FAILURES,
+    MEMO_WRAP_FAILURES,
     Q_D,
     QD_D,
     QDD_D,
@@ -41,6 +42,8 @@ from ..system import (
     STATE_G,
     V,
     actual_terms_into,
+    holds_actual_state,
+    holds_feedforward,
     state_buffers_of,
 )
 from .qp import solve_load_sharing
@@ -59,10 +62,18 @@ def feedforward_into(t, sys):
     """Feedforward at time t (s) into ``sys.work``: the desired state terms, rows Q_D, QD_D, QDD_D (rad, rad/s,
     rad/s^2), FORCE_FF (N) and RESERVE_FF (N m), unless they are already those of time t (the memo record).
     Returns ``(qp_status, wrap_failures)``.  No allocation."""
+    if holds_feedforward(sys.work, t):
+        memo = sys.work.memo[DESIRED]
+        return int(memo[MEMO_FF_QP_STATUS]), int(memo[MEMO_FF_WRAP_FAILURES])
+    return _compute_feedforward(t, sys)
+
+
+@njit(cache=True, error_model="numpy")
+def _compute_feedforward(t, sys):
+    """The miss path of :func:`feedforward_into`, kept out of line (inlined, its reference counting of the
+    system's arrays would cost every call, also when the memo holds time t)."""
     w = sys.work
     memo = w.memo[DESIRED]
-    if memo[0] == t:
-        return int(memo[MEMO_FF_QP_STATUS]), int(memo[MEMO_FF_WRAP_FAILURES])
     memo[0] = np.nan  # empty until the feedforward is complete
     vec = w.vectors
     q_d, qd_d, qdd_d, demand, lam = vec[Q_D], vec[QD_D], vec[QDD_D], vec[DEMAND], vec[LAM]
@@ -92,13 +103,24 @@ def feedforward(t, sys, force_out, reserve_out):
 
 
 @njit(cache=True, error_model="numpy")
+def _update_terms(t, x, sys):
+    """Bring the feedforward and, with feedback, the actual state terms of ``sys.work`` to (t, x)."""
+    feedforward_into(t, sys)
+    if sys.controller != CONTROLLER_FF:
+        actual_terms_into(sys, x[:3], x[3:])
+
+
+@njit(cache=True, error_model="numpy")
 def controller(t, x, sys):
     """Control vector u (layout :func:`glenosim.system.control_layout`) at time t (s) and state x."""
     n = sys.muscles.point_body.shape[0]
     w = sys.work
+    if not (holds_feedforward(w, t) and (sys.controller == CONTROLLER_FF or holds_actual_state(w, x))):
+        _update_terms(t, x, sys)  # one out-of-line call: each call passing the system costs about 0.4 us
+    memo_d, memo_a = w.memo[DESIRED], w.memo[ACTUAL]
+    status_ff, fail_d = int(memo_d[MEMO_FF_QP_STATUS]), int(memo_d[MEMO_FF_WRAP_FAILURES])
     vec, mvec = w.vectors, w.muscle_vectors
     u = np.zeros(2 * n + 9)
-    status_ff, fail_d = feedforward_into(t, sys)
     force_ff, reserve_ff = mvec[FORCE_FF], vec[RESERVE_FF]
     for j in range(n):  # element loops, not slice assignment: no shape-check exception path in the kernel
         u[j] = force_ff[j]
@@ -109,7 +131,7 @@ def controller(t, x, sys):
     if sys.controller == CONTROLLER_FF:
         return u
     q, qd = x[:3], x[3:]
-    fail = actual_terms_into(sys, q, qd)
+    fail = int(memo_a[MEMO_WRAP_FAILURES])
     q_d, qd_d, qdd_d, v, demand, lam = vec[Q_D], vec[QD_D], vec[QDD_D], vec[V], vec[DEMAND], vec[LAM]
     gain = sys.gain
     for i in range(3):  # v = qdd_d - 2 lambda e_dot - lambda^2 e
