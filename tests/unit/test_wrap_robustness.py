@@ -1,7 +1,7 @@
 """Property tests: on any finite input, degenerate ones included, every kernel returns a known status and finite
 geometry, never a path shorter than the straight line, and the straight line itself whenever it does not wrap.
-Numba's default error model raises ZeroDivisionError on a float division by zero, so these also catch any
-unguarded division."""
+The kernels compile with numba's numpy error model (a float division by zero gives inf or NaN, no exception), so an
+unguarded division shows up here as non-finite geometry."""
 
 import numpy as np
 from hypothesis import example, given, settings
