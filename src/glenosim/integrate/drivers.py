@@ -3,12 +3,14 @@
 Plant ``f(t, x, u, params) -> xdot`` and controller ``k(t, x, params) -> u`` as in :mod:`.stepper`.  With
 ``hold`` (zero-order hold) ``u`` is computed at the sample instants and held; otherwise at every stage.  The
 drivers preallocate every buffer before the step loop; only the plant's and controller's own return values
-are allocated inside it.  They never raise on divergence: they return a status code and the partial result.
+are allocated inside it.  They pass ``params`` on as :func:`~glenosim.integrate.borrow.borrowed` views (no
+reference counting per call).  They never raise on divergence: they return a status code and the partial result.
 """
 
 import numpy as np
 from numba import njit
 
+from glenosim.integrate.borrow import borrowed
 from glenosim.integrate.step_control import (
     accepted_step_factor,
     error_norm,
@@ -45,6 +47,7 @@ def fixed_kernel(plant, controller, params, a, b, c, fsal, x0, t0, h, n_steps, s
     ``out_steps`` (sorted step indices) selects the outputs.  Returns ``(status, fault_index, t_reached,
     n_outputs_filled, x_out, u_out, x_reached, counts)``.
     """
+    params = borrowed(params)  # the caller holds params until we return: no reference counting per stage
     n = x0.shape[0]
     n_stages = a.shape[0]
     hold = steps_per_sample > 0
@@ -136,6 +139,7 @@ def adaptive_kernel(
     Steps end exactly on every output time in ``t_out`` and every sample instant.  Returns as
     :func:`fixed_kernel`.
     """
+    params = borrowed(params)  # the caller holds params until we return: no reference counting per stage
     n = x0.shape[0]
     n_stages = a.shape[0]
     hold = sample_period > 0.0
