@@ -15,16 +15,7 @@ from numba import njit
 from ..model.spec import GH_FIXED_IN_THORAX, Model
 from .pose import chain_pose, girdle_rotation
 from .rhythm import fit_rhythm, girdle_angle, rhythm_segment
-from .rotations import (
-    humerus_rotation_tuple,
-    mat_lin,
-    mat_mul,
-    mat_store,
-    mat_vec,
-    tuple_rot_x,
-    tuple_rot_y,
-    tuple_rot_z,
-)
+from .rotations import humerus_rotation_tuple, mat_store, mat_vec
 
 
 class KinematicsArrays(NamedTuple):
@@ -81,39 +72,58 @@ def elevation_derivatives_tuple(q):
     return theta, grad, hess
 
 
-_TX = ((0.0, 0.0, 0.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0))  # skew generators as tuple matrices
-_TY = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (-1.0, 0.0, 0.0))
-_TZ = ((0.0, -1.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _euler_zyx_derivatives(a, da, dda):
-    """R = Rz(a2) Ry(a1) Rx(a0) and its first and second derivatives along a path with rates da, dda (tuple
-    matrices, no allocation)."""
-    A, B, C = tuple_rot_z(a[2]), tuple_rot_y(a[1]), tuple_rot_x(a[0])
-    A1 = mat_lin(da[2], mat_mul(A, _TZ), 0.0, A)
-    B1 = mat_lin(da[1], mat_mul(B, _TY), 0.0, B)
-    C1 = mat_lin(da[0], mat_mul(C, _TX), 0.0, C)
-    A2 = mat_mul(A, mat_lin(da[2] ** 2, mat_mul(_TZ, _TZ), dda[2], _TZ))
-    B2 = mat_mul(B, mat_lin(da[1] ** 2, mat_mul(_TY, _TY), dda[1], _TY))
-    C2 = mat_mul(C, mat_lin(da[0] ** 2, mat_mul(_TX, _TX), dda[0], _TX))
-    AB, A1B, AB1 = mat_mul(A, B), mat_mul(A1, B), mat_mul(A, B1)
-    R = mat_mul(AB, C)
-    R1 = mat_lin(1.0, mat_lin(1.0, mat_mul(A1B, C), 1.0, mat_mul(AB1, C)), 1.0, mat_mul(AB, C1))
-    first = mat_lin(1.0, mat_lin(1.0, mat_mul(mat_mul(A2, B), C), 1.0, mat_mul(mat_mul(A, B2), C)), 1.0,
-                    mat_mul(AB, C2))
-    mixed = mat_lin(1.0, mat_lin(1.0, mat_mul(mat_mul(A1, B1), C), 1.0, mat_mul(A1B, C1)), 1.0, mat_mul(AB1, C1))
-    return R, R1, mat_lin(1.0, first, 2.0, mixed)
+def _euler_zyx_rates(a, da, dda):
+    """R = Rz(a2) Ry(a1) Rx(a0) (tuple matrix) and its angular rate w and rate derivative dw along a path on
+    which the angles change at da, dda per unit path parameter (thorax frame; no allocation).
+
+    dR/ds = [w]x R with w = a2' z + a1' Rz y + a0' Rz Ry x, so a body-fixed vector p = R v moves as
+    dp/ds = w x p and d2p/ds2 = dw x p + w x (w x p).
+    """
+    c0, s0 = np.cos(a[0]), np.sin(a[0])
+    c1, s1 = np.cos(a[1]), np.sin(a[1])
+    c2, s2 = np.cos(a[2]), np.sin(a[2])
+    R = (
+        (c2 * c1, c2 * s1 * s0 - s2 * c0, c2 * s1 * c0 + s2 * s0),
+        (s2 * c1, s2 * s1 * s0 + c2 * c0, s2 * s1 * c0 - c2 * s0),
+        (-s1, c1 * s0, c1 * c0),
+    )
+    y_axis = (-s2, c2, 0.0)  # Rz y: the axis of the second rotation
+    x_axis = (c2 * c1, s2 * c1, -s1)  # Rz Ry x: the axis of the third
+    w_zy = (da[1] * y_axis[0], da[1] * y_axis[1], da[2])  # rate of Rz Ry
+    w = (w_zy[0] + da[0] * x_axis[0], w_zy[1] + da[0] * x_axis[1], w_zy[2] + da[0] * x_axis[2])
+    dx_axis = _cross(w_zy, x_axis)
+    dw = (
+        dda[1] * y_axis[0] + dda[0] * x_axis[0] - da[1] * da[2] * c2 + da[0] * dx_axis[0],
+        dda[1] * y_axis[1] + dda[0] * x_axis[1] - da[1] * da[2] * s2 + da[0] * dx_axis[1],
+        dda[2] + dda[0] * x_axis[2] + da[0] * dx_axis[2],
+    )
+    return R, w, dw
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
 def _girdle_bone(kin, segment, first):
-    """Rotation of the girdle bone whose Z-Y-X angles are girdle angles ``first .. first + 2`` and its first and
-    second derivatives along the elevation path (:func:`_euler_zyx_derivatives`; tuple matrices, no allocation)."""
+    """Rotation of the girdle bone whose Z-Y-X angles are girdle angles ``first .. first + 2``, with its angular
+    rate and rate derivative per unit elevation (:func:`_euler_zyx_rates`; thorax frame, no allocation)."""
     a0 = girdle_angle(kin.coeffs, kin.rest, segment, first)
     a1 = girdle_angle(kin.coeffs, kin.rest, segment, first + 1)
     a2 = girdle_angle(kin.coeffs, kin.rest, segment, first + 2)
-    return _euler_zyx_derivatives((a0[0], a1[0], a2[0]), (a0[1], a1[1], a2[1]), (a0[2], a1[2], a2[2]))
+    return _euler_zyx_rates((a0[0], a1[0], a2[0]), (a0[1], a1[1], a2[1]), (a0[2], a1[2], a2[2]))
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _moving_vector(R, w, dw, v):
+    """A body-fixed vector v turned by R, with its first and second derivatives along the path (thorax frame)."""
+    p = mat_vec(R, v)
+    wp = _cross(w, p)
+    wwp = _cross(w, wp)
+    dwp = _cross(dw, p)
+    return p, wp, (dwp[0] + wwp[0], dwp[1] + wwp[1], dwp[2] + wwp[2])
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
@@ -124,8 +134,8 @@ def shoulder_pose(kin, q, qd, body_R, body_origin, J, bias):
     """
     theta, grad, hess = elevation_derivatives_tuple(q)
     segment = rhythm_segment(kin.breaks, theta)
-    Rc, Rc1, Rc2 = _girdle_bone(kin, segment, 0)  # clavicle: girdle angles 0-2
-    Rs, Rs1, Rs2 = _girdle_bone(kin, segment, 3)  # scapula: 3-5
+    Rc, wc, dwc = _girdle_bone(kin, segment, 0)  # clavicle: girdle angles 0-2
+    Rs, ws, dws = _girdle_bone(kin, segment, 3)  # scapula: 3-5
     body_R[0] = 0.0
     for i in range(3):
         body_R[0, i, i] = 1.0
@@ -142,10 +152,11 @@ def shoulder_pose(kin, q, qd, body_R, body_origin, J, bias):
         J[:, :] = 0.0
         bias[:] = 0.0
         return theta
-    ac_c, ac_s, gh_s = kin.ac_clavicle, kin.ac_scapula, kin.gh_scapula
+    ac_s, gh_s = kin.ac_scapula, kin.gh_scapula
     arm = (gh_s[0] - ac_s[0], gh_s[1] - ac_s[1], gh_s[2] - ac_s[2])
-    ac_rot, ac_s_rot, arm_rot = mat_vec(Rc, ac_c), mat_vec(Rs, ac_s), mat_vec(Rs, arm)
-    dx_c, dx_s, ddx_c, ddx_s = mat_vec(Rc1, ac_c), mat_vec(Rs1, arm), mat_vec(Rc2, ac_c), mat_vec(Rs2, arm)
+    ac_rot, dx_c, ddx_c = _moving_vector(Rc, wc, dwc, kin.ac_clavicle)
+    arm_rot, dx_s, ddx_s = _moving_vector(Rs, ws, dws, arm)
+    ac_s_rot = mat_vec(Rs, ac_s)
     hess_qd = mat_vec(hess, qd)
     rate = grad[0] * qd[0] + grad[1] * qd[1] + grad[2] * qd[2]
     curv = qd[0] * hess_qd[0] + qd[1] * hess_qd[1] + qd[2] * hess_qd[2]

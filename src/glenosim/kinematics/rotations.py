@@ -67,16 +67,6 @@ def mat_transpose(A):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def mat_lin(ka, A, kb, B):
-    """``ka A + kb B`` for 3 x 3 tuple matrices."""
-    return (
-        (ka * A[0][0] + kb * B[0][0], ka * A[0][1] + kb * B[0][1], ka * A[0][2] + kb * B[0][2]),
-        (ka * A[1][0] + kb * B[1][0], ka * A[1][1] + kb * B[1][1], ka * A[1][2] + kb * B[1][2]),
-        (ka * A[2][0] + kb * B[2][0], ka * A[2][1] + kb * B[2][1], ka * A[2][2] + kb * B[2][2]),
-    )
-
-
-@njit(cache=True, error_model="numpy", forceinline=True)
 def mat_store(out, A):
     """Write the 3 x 3 tuple matrix ``A`` into the float64 (3, 3) array ``out``."""
     for i in range(3):
