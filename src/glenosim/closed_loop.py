@@ -24,17 +24,7 @@ from .system import (
     STATE_G,
     TAU,
     actual_terms_into,
-    holds_actual_state,
-    holds_feedforward,
 )
-
-
-@njit(cache=True, error_model="numpy")
-def _update_terms(t, x, sys):
-    """Bring the feedforward (if the plant evaluates it) and the actual state terms of ``sys.work`` to (t, x)."""
-    if sys.feedforward_in_plant:
-        feedforward_into(t, sys)
-    actual_terms_into(sys, x[:3], x[3:])
 
 
 @njit(cache=True, error_model="numpy")
@@ -42,8 +32,9 @@ def plant(t, x, u, sys):
     """State derivative: qdd = M^-1 (B (F_ff + F_fb) + reserves - C - G)."""
     n = sys.muscles.point_body.shape[0]
     w = sys.work
-    if not (holds_actual_state(w, x) and (holds_feedforward(w, t) or not sys.feedforward_in_plant)):
-        _update_terms(t, x, sys)  # one out-of-line call: each call passing the system costs about 0.4 us
+    if sys.feedforward_in_plant:
+        feedforward_into(t, sys)
+    actual_terms_into(sys, x[:3], x[3:])
     vec, mvec = w.vectors, w.muscle_vectors
     force, tau, demand = mvec[FORCE], vec[TAU], vec[DEMAND]
     if sys.feedforward_in_plant:

@@ -37,8 +37,9 @@ class WorkArrays(NamedTuple):
 
     Grouped by shape, with the state terms of the desired (index :data:`DESIRED`) and the actual state
     (:data:`ACTUAL`) stacked along the first axis; rows of ``vectors`` and ``muscle_vectors`` are named by the
-    constants below.  Few arrays keep calls cheap: numba adds a reference-count update for every array inside a
-    tuple that a function passes on to another, about 10-25 ns each.
+    constants below.  Few arrays keep calls cheap where the system is passed with its owners (numba updates the
+    reference count of every array inside a tuple that a function passes on to a call, about 16 ns each; the
+    drivers pass borrowed views, see :mod:`glenosim.integrate.borrow`).
     """
 
     body_R: np.ndarray  # (2, 4, 3, 3) body-to-thorax rotations
@@ -155,16 +156,6 @@ def build_system(model: Model, motion_knots, motion_coeffs, *, controller: str =
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def holds_actual_state(work, x):
-    """True when the :data:`ACTUAL` state terms of ``work`` are those of the state ``x = (q, qd)``."""
-    memo = work.memo[ACTUAL]
-    held = True
-    for i in range(6):
-        held = held and memo[i] == x[i]
-    return held
-
-
-@njit(cache=True, error_model="numpy", forceinline=True)
 def holds_feedforward(work, t):
     """True when the feedforward in ``work`` is that of time t (s)."""
     return work.memo[DESIRED, 0] == t
@@ -183,10 +174,9 @@ def actual_terms_into(sys, q, qd):
     return _compute_actual_terms(sys, q, qd)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _compute_actual_terms(sys, q, qd):
-    """The miss path of :func:`actual_terms_into`, kept out of line: inlined, its reference counting of the
-    system's arrays costs the plant about 0.5 us on every call, also when the memo holds the state."""
+    """The miss path of :func:`actual_terms_into`."""
     memo = sys.work.memo[ACTUAL]
     memo[0] = np.nan  # empty until the terms are complete
     failures = state_terms_into(sys, q, qd, state_buffers_of(sys.work, ACTUAL))

@@ -32,7 +32,6 @@ from ..system import (
     LO,
     MEMO_FF_QP_STATUS,
     MEMO_FF_WRAP_FAILURES,
-    MEMO_WRAP_FAILURES,
     Q_D,
     QD_D,
     QDD_D,
@@ -42,7 +41,6 @@ from ..system import (
     STATE_G,
     V,
     actual_terms_into,
-    holds_actual_state,
     holds_feedforward,
     state_buffers_of,
 )
@@ -68,10 +66,9 @@ def feedforward_into(t, sys):
     return _compute_feedforward(t, sys)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _compute_feedforward(t, sys):
-    """The miss path of :func:`feedforward_into`, kept out of line (inlined, its reference counting of the
-    system's arrays would cost every call, also when the memo holds time t)."""
+    """The miss path of :func:`feedforward_into`."""
     w = sys.work
     memo = w.memo[DESIRED]
     memo[0] = np.nan  # empty until the feedforward is complete
@@ -103,22 +100,11 @@ def feedforward(t, sys, force_out, reserve_out):
 
 
 @njit(cache=True, error_model="numpy")
-def _update_terms(t, x, sys):
-    """Bring the feedforward and, with feedback, the actual state terms of ``sys.work`` to (t, x)."""
-    feedforward_into(t, sys)
-    if sys.controller != CONTROLLER_FF:
-        actual_terms_into(sys, x[:3], x[3:])
-
-
-@njit(cache=True, error_model="numpy")
 def controller(t, x, sys):
     """Control vector u (layout :func:`glenosim.system.control_layout`) at time t (s) and state x."""
     n = sys.muscles.point_body.shape[0]
     w = sys.work
-    if not (holds_feedforward(w, t) and (sys.controller == CONTROLLER_FF or holds_actual_state(w, x))):
-        _update_terms(t, x, sys)  # one out-of-line call: each call passing the system costs about 0.4 us
-    memo_d, memo_a = w.memo[DESIRED], w.memo[ACTUAL]
-    status_ff, fail_d = int(memo_d[MEMO_FF_QP_STATUS]), int(memo_d[MEMO_FF_WRAP_FAILURES])
+    status_ff, fail_d = feedforward_into(t, sys)
     vec, mvec = w.vectors, w.muscle_vectors
     u = np.zeros(2 * n + 9)
     force_ff, reserve_ff = mvec[FORCE_FF], vec[RESERVE_FF]
@@ -131,7 +117,7 @@ def controller(t, x, sys):
     if sys.controller == CONTROLLER_FF:
         return u
     q, qd = x[:3], x[3:]
-    fail = int(memo_a[MEMO_WRAP_FAILURES])
+    fail = actual_terms_into(sys, q, qd)
     q_d, qd_d, qdd_d, v, demand, lam = vec[Q_D], vec[QD_D], vec[QDD_D], vec[V], vec[DEMAND], vec[LAM]
     gain = sys.gain
     for i in range(3):  # v = qdd_d - 2 lambda e_dot - lambda^2 e
