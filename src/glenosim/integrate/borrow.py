@@ -41,6 +41,6 @@ def _borrowed(typingctx, value):
     return value(value), codegen
 
 
-@overload(borrowed, jit_options={"cache": True})
+@overload(borrowed)
 def _borrowed_overload(value):
     return lambda value: _borrowed(value)
