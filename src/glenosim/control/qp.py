@@ -107,6 +107,16 @@ _CONVERGED = 0
 _PROVEN_INFEASIBLE = 1
 _NOT_CONVERGED = 2
 
+_INV_2W = 0
+"""Rows of the per-solve scratch (``_N_SCRATCH`` x n): ``1/(2 w_j)``; ``c_j = b_j . lam`` at the last
+evaluation; a line search's entry and exit ``t`` of the muscle's free interval and its curvature
+``(b_j . d)**2 / (2 w_j)`` (NaN entry and exit when ``b_j . d = 0``: no breakpoint)."""
+_C = 1
+_T_ENTER = 2
+_T_EXIT = 3
+_CURVATURE = 4
+_N_SCRATCH = 5
+
 
 @njit(cache=True, error_model="numpy", forceinline=True)
 def _solve_spd3(a00, a01, a02, a11, a12, a22, b0, b1, b2):
@@ -133,8 +143,9 @@ def _dot_split(b0, b1, b2, base, mu):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _evaluate(B, D, weights, lo, hi, base, mu, rho, all_free, F):
-    """Write ``F = clip(B^T lam / 2w, lo, hi)`` and return the Newton data at ``lam = base + mu``.
+def _evaluate(B, D, lo, hi, base, mu, rho, all_free, F, scratch):
+    """Write ``F = clip(B^T lam / 2w, lo, hi)`` (and ``c = B^T lam`` to ``scratch``) and return the Newton data
+    at ``lam = base + mu``.
 
     Returns the free-set Jacobian ``H`` (h00, h01, h02, h11, h12, h22; every muscle counted when ``all_free``),
     the residual ``e = D - B F - rho lam`` (rho = 1/(2 reserve_weight) with reserves, 0 without), the
@@ -150,7 +161,8 @@ def _evaluate(B, D, weights, lo, hi, base, mu, rho, all_free, F):
     for j in range(F.shape[0]):
         b0, b1, b2 = B[0, j], B[1, j], B[2, j]
         c = _dot_split(b0, b1, b2, base, mu)
-        inv2w = 0.5 / weights[j]
+        scratch[_C, j] = c
+        inv2w = scratch[_INV_2W, j]
         s = c * inv2w
         if s < lo[j]:
             f = lo[j]
@@ -225,33 +237,42 @@ def _dual_increment(B, D, weights, lo, hi, base, mu, d0, d1, d2, t, rho):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _line_maximum(B, weights, lo, hi, base, mu, d0, d1, d2, slope, rho):
+def _line_maximum(B, weights, lo, hi, scratch, d0, d1, d2, slope, rho):
     """Exact maximiser ``t > 0`` of the dual along ``lam + t d``, given its slope ``slope > 0`` at ``t = 0``.
 
     The slope ``d . (D - B F(lam + t d)) - rho d . (lam + t d)`` is piecewise linear and decreasing in ``t``;
-    walk its breakpoints (a muscle entering or leaving its bounds) until it changes sign.  If the dual grows
-    without bound along ``d`` (possible only without reserves, ``rho = 0``), return ``max(t_last, 1)``.
+    walk its breakpoints (a muscle entering or leaving its bounds) until it changes sign.  Each muscle's
+    breakpoints and curvature are computed once, from ``c = B^T lam`` in ``scratch`` (left by
+    :func:`_evaluate`), in the first pass.  If the dual grows without bound along ``d`` (possible only
+    without reserves, ``rho = 0``), return ``max(t_last, 1)``.
     """
-    t = 0.0
+    n = weights.shape[0]
     dd = d0 * d0 + d1 * d1 + d2 * d2
-    for _ in range(2 * weights.shape[0] + 1):
-        curvature = rho * dd
-        t_next = np.inf
-        for j in range(weights.shape[0]):
-            delta = B[0, j] * d0 + B[1, j] * d1 + B[2, j] * d2
-            if delta == 0.0:
-                continue
-            two_w = 2.0 * weights[j]
-            c = _dot_split(B[0, j], B[1, j], B[2, j], base, mu)
-            t_lo = (two_w * lo[j] - c) / delta
-            t_hi = (two_w * hi[j] - c) / delta
-            t_enter, t_exit = (t_lo, t_hi) if delta > 0.0 else (t_hi, t_lo)
-            if t_enter <= t < t_exit:
-                curvature += delta * delta / two_w
-            if t < t_enter < t_next:
-                t_next = t_enter
-            if t < t_exit < t_next:
-                t_next = t_exit
+    curvature = rho * dd
+    t_next = np.inf
+    for j in range(n):
+        delta = B[0, j] * d0 + B[1, j] * d1 + B[2, j] * d2
+        if delta == 0.0:
+            scratch[_T_ENTER, j] = np.nan
+            scratch[_T_EXIT, j] = np.nan
+            continue
+        two_w = 2.0 * weights[j]
+        c = scratch[_C, j]
+        t_lo = (two_w * lo[j] - c) / delta
+        t_hi = (two_w * hi[j] - c) / delta
+        t_enter, t_exit = (t_lo, t_hi) if delta > 0.0 else (t_hi, t_lo)
+        k = delta * delta / two_w
+        scratch[_T_ENTER, j] = t_enter
+        scratch[_T_EXIT, j] = t_exit
+        scratch[_CURVATURE, j] = k
+        if t_enter <= 0.0 < t_exit:
+            curvature += k
+        if 0.0 < t_enter < t_next:
+            t_next = t_enter
+        if 0.0 < t_exit < t_next:
+            t_next = t_exit
+    t = 0.0
+    for _ in range(2 * n + 1):
         if curvature > 0.0 and t + slope / curvature <= t_next:
             return t + slope / curvature
         if t_next == np.inf:
@@ -260,11 +281,22 @@ def _line_maximum(B, weights, lo, hi, base, mu, d0, d1, d2, slope, rho):
         t = t_next
         if slope <= 0.0:
             return t
+        curvature = rho * dd
+        t_next = np.inf
+        for j in range(n):
+            t_enter = scratch[_T_ENTER, j]
+            t_exit = scratch[_T_EXIT, j]
+            if t_enter <= t < t_exit:
+                curvature += scratch[_CURVATURE, j]
+            if t < t_enter < t_next:
+                t_next = t_enter
+            if t < t_exit < t_next:
+                t_next = t_exit
     return t
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _newton(B, D, weights, lo, hi, lam, F, shift, rho, prove_infeasible, accept_stall):
+def _newton(B, D, weights, lo, hi, lam, F, scratch, shift, rho, prove_infeasible, accept_stall):
     """Semismooth Newton ascent on the dual from ``lam`` (updated in place); ``F`` is left at ``F(lam)``.
 
     ``shift`` is added to the Jacobian's diagonal, ``rho`` is the reserve term of the dual (0 for the hard
@@ -282,7 +314,7 @@ def _newton(B, D, weights, lo, hi, lam, F, shift, rho, prove_infeasible, accept_
     previous = np.inf
     while True:
         h00, h01, h02, h11, h12, h22, e0, e1, e2, scale, gap, gap_scale = _evaluate(
-            B, D, weights, lo, hi, base, mu, rho, cold and it == 0, F
+            B, D, lo, hi, base, mu, rho, cold and it == 0, F, scratch
         )
         residual = max(abs(e0), max(abs(e1), abs(e2)))
         if residual <= RESIDUAL_RTOL * scale or (
@@ -301,7 +333,7 @@ def _newton(B, D, weights, lo, hi, lam, F, shift, rho, prove_infeasible, accept_
         slope = e0 * d0 + e1 * d1 + e2 * d2
         if not slope > 0.0:
             break
-        t = _line_maximum(B, weights, lo, hi, base, mu, d0, d1, d2, slope, rho)
+        t = _line_maximum(B, weights, lo, hi, scratch, d0, d1, d2, slope, rho)
         mu = (mu[0] + t * d0, mu[1] + t * d1, mu[2] + t * d2)
         mu_size = max(abs(mu[0]), max(abs(mu[1]), abs(mu[2])))
         if mu_size > REBASE_RATIO * max(abs(base[0]), max(abs(base[1]), abs(base[2]))):
@@ -353,9 +385,12 @@ def solve_load_sharing(B, D, weights, lo, hi, reserve_weight, lam, F_out, reserv
     if not (np.isfinite(lam[0]) and np.isfinite(lam[1]) and np.isfinite(lam[2])):
         lam[:] = 0.0
     rho = 0.5 / reserve_weight
+    scratch = np.empty((_N_SCRATCH, weights.shape[0]))
     trace = 0.0
     for j in range(weights.shape[0]):
-        trace += (B[0, j] * B[0, j] + B[1, j] * B[1, j] + B[2, j] * B[2, j]) * (0.5 / weights[j])
+        inv2w = 0.5 / weights[j]
+        scratch[_INV_2W, j] = inv2w
+        trace += (B[0, j] * B[0, j] + B[1, j] * B[1, j] + B[2, j] * B[2, j]) * inv2w
     shift = min(rho, HARD_SHIFT_RTOL * trace) if trace > 0.0 else rho
     zero = (0.0, 0.0, 0.0)
     start = (lam[0], lam[1], lam[2])
@@ -363,14 +398,14 @@ def solve_load_sharing(B, D, weights, lo, hi, reserve_weight, lam, F_out, reserv
         if _dual_increment(B, D, weights, lo, hi, start, zero, -start[0], -start[1], -start[2], 1.0, 0.0) > 0.0:
             lam[:] = 0.0
     warm = (lam[0], lam[1], lam[2])
-    outcome, iters_hard = _newton(B, D, weights, lo, hi, lam, F_out, shift, 0.0, True, False)
+    outcome, iters_hard = _newton(B, D, weights, lo, hi, lam, F_out, scratch, shift, 0.0, True, False)
     if outcome == _CONVERGED:
         reserve_out[:] = 0.0
         return QP_OK, iters_hard
     step = (lam[0] - warm[0], lam[1] - warm[1], lam[2] - warm[2])
     if not _dual_increment(B, D, weights, lo, hi, warm, zero, step[0], step[1], step[2], 1.0, rho) > 0.0:
         lam[0], lam[1], lam[2] = warm
-    outcome_reserve, iters_reserve = _newton(B, D, weights, lo, hi, lam, F_out, rho, rho, False, True)
+    outcome_reserve, iters_reserve = _newton(B, D, weights, lo, hi, lam, F_out, scratch, rho, rho, False, True)
     for k in range(N_DOF):
         torque = 0.0
         for j in range(F_out.shape[0]):
