@@ -41,7 +41,11 @@ kernel works in two phases:
 2. otherwise the reserve-augmented QP is solved and returned (``QP_RESERVES_USED`` when proven infeasible,
    ``QP_RESERVES_FALLBACK`` when phase 1 ran out of iterations without a proof: ``D`` at the edge of the
    reachable set, or infinite bounds, whose reachable set has no finite support to separate from).  The
-   reserves returned are ``D - B F``, so ``B F + r = D`` holds to round-off.
+   reserves returned are ``D - B F``, so ``B F + r = D`` holds to round-off.  Phase 2 starts from whichever
+   of these has the highest reserve-augmented dual value (and beats the phase-1 start): phase 1's last
+   ``lam``; after a proof also ``lam = gap / (rho |lam|^2) lam``, the maximum along the separating ray when
+   every muscle not orthogonal to it is at a bound (``gap`` the Farkas gap, ``rho = 1/(2 reserve_weight)``),
+   and ``lam = e / rho``, the multipliers of reserves ``e = D - B F`` carrying phase 1's last residual.
 
 So a feasible problem never has its muscle forces perturbed by the reserve weight, and an infeasible one gets
 the exact solution of the reserve-augmented QP.  The weight only sets how the excess is shared in the
@@ -304,7 +308,8 @@ def _newton(B, D, weights, lo, hi, lam, F, scratch, shift, rho, prove_infeasible
     ``base + mu`` so that the last small steps are resolved even when ``|lam|`` is large and nearly
     orthogonal to a free muscle's ``b_j`` (reserves with a large weight).  With ``accept_stall`` a residual
     below ``STALL_RTOL`` that no longer decreases counts as converged (round-off floor of an ill-conditioned
-    Jacobian).  Returns (outcome, iterations).
+    Jacobian).  Returns (outcome, iterations, e0, e1, e2, gap): the last residual ``e`` and Farkas gap (N m,
+    cost units) at the returned ``lam``.
     """
     base = (lam[0], lam[1], lam[2])
     mu = (0.0, 0.0, 0.0)
@@ -340,7 +345,7 @@ def _newton(B, D, weights, lo, hi, lam, F, scratch, shift, rho, prove_infeasible
             base = (base[0] + mu[0], base[1] + mu[1], base[2] + mu[2])
             mu = (0.0, 0.0, 0.0)
     lam[0], lam[1], lam[2] = base[0] + mu[0], base[1] + mu[1], base[2] + mu[2]
-    return outcome, it
+    return outcome, it, e0, e1, e2, gap
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
@@ -398,14 +403,27 @@ def solve_load_sharing(B, D, weights, lo, hi, reserve_weight, lam, F_out, reserv
         if _dual_increment(B, D, weights, lo, hi, start, zero, -start[0], -start[1], -start[2], 1.0, 0.0) > 0.0:
             lam[:] = 0.0
     warm = (lam[0], lam[1], lam[2])
-    outcome, iters_hard = _newton(B, D, weights, lo, hi, lam, F_out, scratch, shift, 0.0, True, False)
+    outcome, iters_hard, e0, e1, e2, gap = _newton(B, D, weights, lo, hi, lam, F_out, scratch, shift, 0.0, True, False)
     if outcome == _CONVERGED:
         reserve_out[:] = 0.0
         return QP_OK, iters_hard
     step = (lam[0] - warm[0], lam[1] - warm[1], lam[2] - warm[2])
-    if not _dual_increment(B, D, weights, lo, hi, warm, zero, step[0], step[1], step[2], 1.0, rho) > 0.0:
+    gain_hard = _dual_increment(B, D, weights, lo, hi, warm, zero, step[0], step[1], step[2], 1.0, rho)
+    gain_r = gain_s = -np.inf
+    if outcome == _PROVEN_INFEASIBLE:
+        step_r = (e0 / rho - warm[0], e1 / rho - warm[1], e2 / rho - warm[2])
+        gain_r = _dual_increment(B, D, weights, lo, hi, warm, zero, step_r[0], step_r[1], step_r[2], 1.0, rho)
+        sigma = gap / (rho * (lam[0] * lam[0] + lam[1] * lam[1] + lam[2] * lam[2]))
+        lam_s = (sigma * lam[0], sigma * lam[1], sigma * lam[2])
+        step_s = (lam_s[0] - warm[0], lam_s[1] - warm[1], lam_s[2] - warm[2])
+        gain_s = _dual_increment(B, D, weights, lo, hi, warm, zero, step_s[0], step_s[1], step_s[2], 1.0, rho)
+    if gain_s > 0.0 and not gain_s < gain_hard and not gain_s < gain_r:
+        lam[0], lam[1], lam[2] = lam_s
+    elif gain_r > 0.0 and not gain_r < gain_hard:
+        lam[0], lam[1], lam[2] = e0 / rho, e1 / rho, e2 / rho
+    elif not gain_hard > 0.0:
         lam[0], lam[1], lam[2] = warm
-    outcome_reserve, iters_reserve = _newton(B, D, weights, lo, hi, lam, F_out, scratch, rho, rho, False, True)
+    outcome_reserve, iters_reserve, _, _, _, _ = _newton(B, D, weights, lo, hi, lam, F_out, scratch, rho, rho, False, True)
     for k in range(N_DOF):
         torque = 0.0
         for j in range(F_out.shape[0]):
