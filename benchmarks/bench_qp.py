@@ -2,16 +2,21 @@
 
     python benchmarks/bench_qp.py [--problems N] [--repeats K] [--muscles n] [--cold]
 
-Three problem sets, all with the data set's 11 seed muscles (PCSA, Fmax; weights 1/PCSA^2) or ``--muscles n``
+Four problem sets, all with the data set's 11 seed muscles (PCSA, Fmax; weights 1/PCSA^2) or ``--muscles n``
 drawn from the same range, moment arms uniform in [-5, 5] cm:
 
 * ``cold``: independent reachable loads, each solved from ``lam = 0``;
 * ``warm``: a smooth sequence (moment arms and load drifting as along a motion), each solve warm-started from
   the previous multipliers, as the controller does from one Runge-Kutta stage to the next;
-* ``reserves``: loads 3-20 times beyond reach, solved from ``lam = 0`` (reserve torques used).
+* ``reserves``: loads 3-20 times beyond reach, solved from ``lam = 0`` (reserve torques used);
+* ``paper-ff``: the feedforward QPs along the paper's motion with the default model's muscles, weights
+  1/PCSA^2 and bounds 0 .. Fmax (B and D = M qdd + C + G at the desired state every 0.01 s over 8 s), each
+  from ``lam = 0`` as the controller solves them (about half need reserves; the daqp columns solve the
+  reserve-augmented QP there).  Only with the default 11 muscles.
 
 Printed per set: the median over repeats of the time per solve inside a compiled loop (what the integrator
-pays), per call of the kernel from Python, per call of the validating wrapper ``load_sharing``, per call of
+pays: the arrays passed as borrowed views, without reference counting, as the drivers pass them), per call of
+the kernel from Python, per call of the validating wrapper ``load_sharing``, per call of
 ``qpsolvers.solve_qp(..., solver="daqp")`` and of ``daqp.solve`` directly, with the ratios; Newton iterations;
 and the largest force difference to daqp (sanity, N).  The first call's time (JIT compilation or numba's cache
 load; ``--cold`` compiles into an empty temporary cache) is reported separately.
@@ -45,6 +50,7 @@ import numpy as np  # noqa: E402
 import qpsolvers  # noqa: E402
 from numba import njit  # noqa: E402
 
+from glenosim.integrate.borrow import borrowed  # noqa: E402
 from glenosim.control.qp import (  # noqa: E402
     DEFAULT_RESERVE_WEIGHT,
     QP_STATUS_PHRASES,
@@ -60,6 +66,7 @@ FMAX_PER_PCSA = 0.33e6  # Pa
 @njit
 def _solve_all(B, D, weights, lo, hi, reserve_weight, warm, lam, forces, reserves, status, iterations):
     """Solve problem k = 0.. in order; ``warm`` carries ``lam`` from one problem to the next, else lam = 0."""
+    B, D, weights, lo, hi, lam, forces, reserves = borrowed((B, D, weights, lo, hi, lam, forces, reserves))
     for k in range(B.shape[0]):
         if not warm:
             lam[:] = 0.0
@@ -93,7 +100,29 @@ def _problem_sets(rng, n, count, lo, hi):
     warm = (B_path, np.einsum("kij,kj->ki", B_path, F_path))
     far = rng.uniform(3.0, 20.0, (count, 1))
     reserves = (cold[0], far * cold[1])
-    return {"cold": cold, "warm": warm, "reserves": reserves}
+    sets = {"cold": cold, "warm": warm, "reserves": reserves}
+    if n == 11 and DATA_JSON.is_file():
+        sets["paper-ff"] = _paper_feedforward()
+    return sets
+
+
+def _paper_feedforward():
+    """B (k, 3, 11), D (k, 3) and the model's weights and bounds (11,) of the feedforward QP along the paper's
+    motion, every 0.01 s over 8 s."""
+    from glenosim.control.reference import paper_motion
+    from glenosim.model.load import load_model
+    from glenosim.state import state_terms
+    from glenosim.system import build_system
+
+    reference = paper_motion()
+    system = build_system(load_model("default"), reference.knots, reference.coeffs)
+    B, D = [], []
+    for t in np.arange(801) * 0.01:
+        q, qd, qdd = reference(t)
+        B_t, M, C, G = state_terms(system, np.array(q, dtype=float), np.array(qd, dtype=float))[:4]
+        B.append(B_t)
+        D.append(M @ qdd + C + G)
+    return np.array(B), np.array(D), system.weights, system.force_min, system.force_max
 
 
 def _median_per_solve(run, count, repeats):
@@ -108,7 +137,7 @@ def _median_per_solve(run, count, repeats):
 def main():
     rng = np.random.default_rng(2024)
     n, count, repeats = ARGS.muscles, ARGS.problems, ARGS.repeats
-    weights, lo, hi = _muscles(rng, n)
+    weights, lo, hi = seed_weights, seed_lo, seed_hi = _muscles(rng, n)
     sets = _problem_sets(rng, n, count, lo, hi)
     R = DEFAULT_RESERVE_WEIGHT
     lam, forces, reserves = np.zeros(3), np.empty((count, n)), np.empty((count, 3))
@@ -135,10 +164,14 @@ def main():
     print(header)
     print(f"  {'':9s} {'us/solve':>9s} {'us':>8s} {'us':>8s} {'daqp us':>10s} {'direct':>8s}"
           f"   {'compiled':>10s} {'kernel':>7s}   {'med/max':>10s}  {'N':>8s}")
-    for name, (B, D) in sets.items():
+    for name, (B, D, *set_muscles) in sets.items():
+        weights, lo, hi = set_muscles or (seed_weights, seed_lo, seed_hi)
         B, D = np.ascontiguousarray(B), np.ascontiguousarray(D)
+        count = B.shape[0]
+        forces, reserves = np.empty((count, n)), np.empty((count, 3))
+        status, iterations = np.empty(count, np.int64), np.empty(count, np.int64)
         warm = name == "warm"
-        reserve_set = name == "reserves"
+        reserve_set = name in ("reserves", "paper-ff")
 
         def compiled():
             _solve_all(B, D, weights, lo, hi, R, warm, lam, forces, reserves, status, iterations)
@@ -196,9 +229,9 @@ def main():
               f"   {int(np.median(iterations)):4d}/{int(iterations.max()):<5d}  {worst:8.1e}  {summary}")
     print("  ratios: qpsolvers/daqp per call over our compiled loop (what the integrator pays), and daqp called")
     print("  directly over our kernel called from Python (both pay Python call overhead).")
-    print("  reserves: the daqp columns solve the reserve-augmented QP in (F, r) (cost / max w); on these")
-    print("  ill-conditioned problems daqp fails on some (left out of max|dF|) and is accurate only to about")
-    print("  1e-4 N on others (tests/oracle/test_qp_oracle.py uses clarabel there).")
+    print("  reserves, paper-ff: the daqp columns solve the reserve-augmented QP in (F, r) (cost / max w); on")
+    print("  these ill-conditioned problems daqp fails on some (left out of max|dF|) and is accurate only to")
+    print("  about 1e-4 to 1e-2 N on others (tests/oracle/test_qp_oracle.py uses clarabel there).")
     for code, phrase in QP_STATUS_PHRASES.items():
         print(f"  status {code}: {phrase}")
 
