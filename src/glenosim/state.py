@@ -47,6 +47,8 @@ def state_buffers(n_muscles):
 def state_terms_into(sys, q, qd, out):
     """Fill ``out`` (:class:`StateBuffers`) at state (q rad, qd rad/s); returns the number of failed muscle
     wraps.  No allocation."""
+    q = (q[0], q[1], q[2])  # values, not array reads: the kernels below then share their sines and cosines
+    qd = (qd[0], qd[1], qd[2])
     shoulder_pose(sys.kin, q, qd, out.body_R, out.body_origin, out.J, out.bias)
     muscle_geometry(out.body_R, out.body_origin, sys.muscles, out.length, out.arm, out.point, out.direction,
                     out.status)
