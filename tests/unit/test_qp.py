@@ -169,6 +169,33 @@ def test_warm_start_with_reserves_gives_the_same_answer():
     np.testing.assert_allclose(rewarm.reserves, cold.reserves, rtol=0.0, atol=1e-9 * np.abs(D).max())
 
 
+@pytest.mark.parametrize("overload", [1.3, 2.0, 5.0, 20.0])
+def test_reserve_phase_solves_the_augmented_kkt_conditions(overload):
+    """Loads beyond reach, solved cold: the answer meets the KKT conditions of the reserve-augmented QP.
+
+    Phase 2 starts from the best of phase 1's last multipliers, the separating ray scaled to its maximum and
+    phase 1's residual taken as reserves; at these overloads each of the last two is chosen on some
+    problems.  KKT: ``F_j = clip(b_j . lam / 2 w_j, lo_j, hi_j)`` (to the round-off of ``b_j . lam``),
+    ``lam = 2 R r``, ``B F + r = D``.
+    """
+    rng = np.random.default_rng(int(10 * overload))
+    R = DEFAULT_RESERVE_WEIGHT
+    for _ in range(20):
+        B, D, weights, lo, hi = _random_problem(rng)
+        res = load_sharing(B, overload * D, weights, lo, hi)
+        if res.status == QP_OK:
+            continue
+        assert res.status == QP_RESERVES_USED
+        lam = res.multipliers
+        np.testing.assert_allclose(lam, 2.0 * R * res.reserves, rtol=1e-6, atol=0.0)
+        # b_j . lam in double precision: |lam| ~ 2 R |r| is large, so allow its round-off, 8 eps |b_j| . |lam|
+        roundoff = 8.0 * np.finfo(float).eps * (np.abs(B).T @ np.abs(lam)) / (2.0 * weights)
+        gap = np.abs(res.forces - np.clip(B.T @ lam / (2.0 * weights), lo, hi))
+        assert np.all(gap <= roundoff)
+        np.testing.assert_allclose(B @ res.forces + res.reserves, overload * D, rtol=0.0,
+                                   atol=1e-12 * np.abs(overload * D).max())
+
+
 def test_kernel_runs_as_plain_python():
     rng = np.random.default_rng(5)
     B, D, weights, lo, hi = _random_problem(rng)
