@@ -241,6 +241,30 @@ def _dual_increment(B, D, weights, lo, hi, base, mu, d0, d1, d2, t, rho):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
+def _smooth_increment(D, lam, d, rho):
+    """The muscle-free part of :func:`_dual_increment` for ``t = 1``: ``d . D - rho (lam . d + |d|^2 / 2)``."""
+    lin = d[0] * D[0] + d[1] * D[1] + d[2] * D[2]
+    return lin - rho * (lam[0] * d[0] + lam[1] * d[1] + lam[2] * d[2] + 0.5 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _dual_increments3(B, D, weights, lo, hi, lam, step_a, step_b, step_c, rho):
+    """:func:`_dual_increment` (``t = 1``, ``mu = 0``) for three steps from the same ``lam``, in one pass."""
+    inc_a = _smooth_increment(D, lam, step_a, rho)
+    inc_b = _smooth_increment(D, lam, step_b, rho)
+    inc_c = _smooth_increment(D, lam, step_c, rho)
+    zero = (0.0, 0.0, 0.0)
+    for j in range(weights.shape[0]):
+        b0, b1, b2 = B[0, j], B[1, j], B[2, j]
+        c = _dot_split(b0, b1, b2, lam, zero)
+        two_w = 2.0 * weights[j]
+        inc_a -= _clip_integral(c, b0 * step_a[0] + b1 * step_a[1] + b2 * step_a[2], two_w, lo[j], hi[j])
+        inc_b -= _clip_integral(c, b0 * step_b[0] + b1 * step_b[1] + b2 * step_b[2], two_w, lo[j], hi[j])
+        inc_c -= _clip_integral(c, b0 * step_c[0] + b1 * step_c[1] + b2 * step_c[2], two_w, lo[j], hi[j])
+    return inc_a, inc_b, inc_c
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _line_maximum(B, weights, lo, hi, scratch, d0, d1, d2, slope, rho):
     """Exact maximiser ``t > 0`` of the dual along ``lam + t d``, given its slope ``slope > 0`` at ``t = 0``.
 
@@ -408,15 +432,16 @@ def solve_load_sharing(B, D, weights, lo, hi, reserve_weight, lam, F_out, reserv
         reserve_out[:] = 0.0
         return QP_OK, iters_hard
     step = (lam[0] - warm[0], lam[1] - warm[1], lam[2] - warm[2])
-    gain_hard = _dual_increment(B, D, weights, lo, hi, warm, zero, step[0], step[1], step[2], 1.0, rho)
-    gain_r = gain_s = -np.inf
     if outcome == _PROVEN_INFEASIBLE:
         step_r = (e0 / rho - warm[0], e1 / rho - warm[1], e2 / rho - warm[2])
-        gain_r = _dual_increment(B, D, weights, lo, hi, warm, zero, step_r[0], step_r[1], step_r[2], 1.0, rho)
         sigma = gap / (rho * (lam[0] * lam[0] + lam[1] * lam[1] + lam[2] * lam[2]))
         lam_s = (sigma * lam[0], sigma * lam[1], sigma * lam[2])
         step_s = (lam_s[0] - warm[0], lam_s[1] - warm[1], lam_s[2] - warm[2])
-        gain_s = _dual_increment(B, D, weights, lo, hi, warm, zero, step_s[0], step_s[1], step_s[2], 1.0, rho)
+        gain_hard, gain_r, gain_s = _dual_increments3(B, D, weights, lo, hi, warm, step, step_r, step_s, rho)
+    else:
+        lam_s = zero
+        gain_r = gain_s = -np.inf
+        gain_hard = _dual_increment(B, D, weights, lo, hi, warm, zero, step[0], step[1], step[2], 1.0, rho)
     if gain_s > 0.0 and not gain_s < gain_hard and not gain_s < gain_r:
         lam[0], lam[1], lam[2] = lam_s
     elif gain_r > 0.0 and not gain_r < gain_hard:
