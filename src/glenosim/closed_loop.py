@@ -24,17 +24,19 @@ from .system import (
     STATE_G,
     TAU,
     actual_terms_into,
+    holds_actual_state,
 )
 
 
 @njit(cache=True, error_model="numpy")
 def plant(t, x, u, sys):
     """State derivative: qdd = M^-1 (B (F_ff + F_fb) + reserves - C - G)."""
-    n = sys.muscles.point_body.shape[0]
     w = sys.work
+    n = sys.weights.shape[0]
     if sys.feedforward_in_plant:
         feedforward_into(t, sys)
-    actual_terms_into(sys, x[:3], x[3:])
+    if not holds_actual_state(w, x):  # checked here first: views of x would cost reference counting at a hit
+        actual_terms_into(sys, (x[0], x[1], x[2]), (x[3], x[4], x[5]))
     vec, mvec = w.vectors, w.muscle_vectors
     force, tau, demand = mvec[FORCE], vec[TAU], vec[DEMAND]
     if sys.feedforward_in_plant:
@@ -48,7 +50,6 @@ def plant(t, x, u, sys):
             force[j] = u[j] + u[n + j]
         for i in range(3):
             tau[i] = u[2 * n + i] + u[2 * n + 3 + i]
-    qd = x[3:]
     B, sv = w.B[ACTUAL], w.state_vectors[ACTUAL]
     C, G = sv[STATE_C], sv[STATE_G]
     for i in range(3):
@@ -58,6 +59,6 @@ def plant(t, x, u, sys):
         demand[i] = torque + tau[i] - C[i] - G[i]
     xdot = np.empty(6)
     for i in range(3):  # element loops, not slice assignment: no shape-check exception path in the kernel
-        xdot[i] = qd[i]
+        xdot[i] = x[3 + i]
     solve3_into(w.M[ACTUAL], demand, xdot[3:])
     return xdot

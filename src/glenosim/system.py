@@ -156,6 +156,16 @@ def build_system(model: Model, motion_knots, motion_coeffs, *, controller: str =
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
+def holds_actual_state(work, x):
+    """True when the :data:`ACTUAL` state terms of ``work`` are those of the state ``x = (q, qd)``."""
+    memo = work.memo[ACTUAL]
+    held = True
+    for i in range(6):
+        held = held and memo[i] == x[i]
+    return held
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
 def holds_feedforward(work, t):
     """True when the feedforward in ``work`` is that of time t (s)."""
     return work.memo[DESIRED, 0] == t
