@@ -22,6 +22,7 @@ from glenosim.results.sto import read_sto
 
 SHORT = ["--duration", "0.3", "--no-figures"]
 STARTUP_TIMEOUT_S = 300  # a cold numba cache compiles for a few minutes
+LONG_RUN_S = 5000.0  # simulated s of the run that is interrupted
 
 
 def _sigint_default():
@@ -30,8 +31,9 @@ def _sigint_default():
 
 def test_ctrl_c_during_a_long_run_writes_the_partial_result_and_exits_130(tmp_path):
     out = tmp_path / "out"
-    child = subprocess.Popen([sys.executable, "-m", "glenosim.cli", "run", "--duration", "200", "--out", str(out),
-                              "--no-figures"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    # long enough to outlast the progress bar's 1 s delay many times over (200 s of motion now take 0.8 s)
+    child = subprocess.Popen([sys.executable, "-m", "glenosim.cli", "run", "--duration", str(LONG_RUN_S), "--out",
+                              str(out), "--no-figures"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              preexec_fn=_sigint_default)
     stdout, stderr = bytearray(), bytearray()
 
@@ -64,7 +66,7 @@ def test_ctrl_c_during_a_long_run_writes_the_partial_result_and_exits_130(tmp_pa
     summary = read_summary(out)
     assert summary["status"] == "interrupted", report
     assert stdout.startswith(b"*** STATUS INTERRUPTED ***")
-    assert 0 < summary["time_end_s"] < 200
+    assert 0 < summary["time_end_s"] < LONG_RUN_S
     assert f"results kept up to t = {summary['time_end_s']:.9g} s" in summary["message"]
     kinematics = read_sto(out / "kinematics.sto")
     assert kinematics.time.shape[0] == summary["n_samples"] and kinematics.time[-1] == summary["time_end_s"]
