@@ -23,7 +23,7 @@ from .system import (
     STATE_C,
     STATE_G,
     TAU,
-    actual_terms_into,
+    compute_actual_terms,
     holds_actual_state,
 )
 
@@ -35,8 +35,9 @@ def plant(t, x, u, sys):
     n = sys.weights.shape[0]
     if sys.feedforward_in_plant:
         feedforward_into(t, sys)
-    if not holds_actual_state(w, x):  # checked here first: views of x would cost reference counting at a hit
-        actual_terms_into(sys, (x[0], x[1], x[2]), (x[3], x[4], x[5]))
+    q, qd = (x[0], x[1], x[2]), (x[3], x[4], x[5])  # values: views of x would cost reference counting
+    if not holds_actual_state(w, q, qd):
+        compute_actual_terms(sys, q, qd)
     vec, mvec = w.vectors, w.muscle_vectors
     force, tau, demand = mvec[FORCE], vec[TAU], vec[DEMAND]
     if sys.feedforward_in_plant:

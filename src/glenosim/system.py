@@ -156,12 +156,12 @@ def build_system(model: Model, motion_knots, motion_coeffs, *, controller: str =
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def holds_actual_state(work, x):
-    """True when the :data:`ACTUAL` state terms of ``work`` are those of the state ``x = (q, qd)``."""
+def holds_actual_state(work, q, qd):
+    """True when the :data:`ACTUAL` state terms of ``work`` are those of the state (q rad, qd rad/s)."""
     memo = work.memo[ACTUAL]
     held = True
-    for i in range(6):
-        held = held and memo[i] == x[i]
+    for i in range(3):
+        held = held and memo[i] == q[i] and memo[3 + i] == qd[i]
     return held
 
 
@@ -175,18 +175,15 @@ def holds_feedforward(work, t):
 def actual_terms_into(sys, q, qd):
     """Fill the :data:`ACTUAL` state terms of ``sys.work`` at the state (q rad, qd rad/s) unless they already
     hold that state (its memo record); returns the number of failed muscle wraps.  No allocation."""
-    memo = sys.work.memo[ACTUAL]
-    held = True
-    for i in range(3):
-        held = held and memo[i] == q[i] and memo[3 + i] == qd[i]
-    if held:
-        return int(memo[MEMO_WRAP_FAILURES])
-    return _compute_actual_terms(sys, q, qd)
+    if holds_actual_state(sys.work, q, qd):
+        return int(sys.work.memo[ACTUAL, MEMO_WRAP_FAILURES])
+    return compute_actual_terms(sys, q, qd)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _compute_actual_terms(sys, q, qd):
-    """The miss path of :func:`actual_terms_into`."""
+def compute_actual_terms(sys, q, qd):
+    """Fill the :data:`ACTUAL` state terms of ``sys.work`` and its memo record at (q rad, qd rad/s), without
+    checking the record first (:func:`actual_terms_into` does); returns the number of failed muscle wraps."""
     memo = sys.work.memo[ACTUAL]
     memo[0] = np.nan  # empty until the terms are complete
     failures = state_terms_into(sys, q, qd, state_buffers_of(sys.work, ACTUAL))

@@ -448,7 +448,8 @@ def solve_load_sharing(B, D, weights, lo, hi, reserve_weight, lam, F_out, reserv
         lam[0], lam[1], lam[2] = e0 / rho, e1 / rho, e2 / rho
     elif not gain_hard > 0.0:
         lam[0], lam[1], lam[2] = warm
-    outcome_reserve, iters_reserve, _, _, _, _ = _newton(B, D, weights, lo, hi, lam, F_out, scratch, rho, rho, False, True)
+    outcome_reserve, iters_reserve, _, _, _, _ = _newton(B, D, weights, lo, hi, lam, F_out, scratch, rho, rho, False,
+                                                         True)
     for k in range(N_DOF):
         torque = 0.0
         for j in range(F_out.shape[0]):
