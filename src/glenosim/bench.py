@@ -47,6 +47,7 @@ SCENARIOS = (("ff+fb", 0.01, "default"), ("ff+fb", 0.1, "default"), ("ff", 0.01,
 (:func:`glenosim.reproduce.source_arm_model`), on which FF-only at 1e-5 s completes all 720,000 steps as the
 paper's run did (with the default arm it leaves the motion at 2.7 s)."""
 SINGLE_RUN = {("ff", 1e-5, "default"), ("ff", 1e-5, "source")}  # 720,000 steps: measured once
+THREADS = (1, 2)  # every scenario on one thread and with the feedforward ahead on a second
 COLD_START_DURATION_S = 0.1  # s simulated by the cold-start and compile runs
 PAPER_DURATION_S = 7.2  # s, the paper's motion
 BATCH_SIMULATIONS = 8
@@ -62,32 +63,34 @@ def add_arguments(parser):
                         help="skip the 1e-5 s run (720,000 steps) and the first-ever compile")
 
 
-def simulation_row(controller: str, step: float, repeats: int, arm: str = "default") -> dict:
+def simulation_row(controller: str, step: float, repeats: int, arm: str = "default", threads: int = 1) -> dict:
     """Median timing of the paper's motion with ``controller`` at the fixed ``step`` (s) on the ``arm``
-    (:data:`SCENARIOS`)."""
+    (:data:`SCENARIOS`) with ``threads`` (2: the feedforward computed ahead on a second thread)."""
     from .model.load import load_model
     from .reproduce import source_arm_model
     from .simulate import Settings, simulate
 
     model = load_model("default")
     model = source_arm_model(model) if arm == "source" else model
-    settings = Settings(controller=controller, step=step)
+    settings = Settings(controller=controller, step=step, threads=threads)
     simulate(model, settings=dataclasses.replace(settings, duration=COLD_START_DURATION_S))  # compile or load cache
-    walls, totals, rhs = [], [], 0
+    walls, cpus, totals, rhs = [], [], [], 0
     for _ in range(repeats):
         start = time.perf_counter()
         result = simulate(model, settings=settings)
         totals.append(time.perf_counter() - start)
         walls.append(result.counters["wall_time_s"])
+        cpus.append(result.counters["cpu_time_s"])
         rhs = result.counters["rhs_calls"]
-    wall = statistics.median(walls)
+    wall, cpu = statistics.median(walls), statistics.median(cpus)
     paper = PAPER_S.get((controller, step))
     simulated = float(result.time[-1]) if result.time.size else 0.0
     # a run that stops early (FF-only drifts until the state limit) is compared per simulated second
     full_run_wall = wall * PAPER_DURATION_S / simulated if simulated > 0 else None
-    return dict(kind="simulation", controller=controller, step_s=step, arm=arm, repeats=repeats, wall_s_median=wall,
-                total_s_median=statistics.median(totals), simulated_s=simulated, rhs_calls=rhs,
-                rhs_per_s=rhs / wall, us_per_rhs=wall / rhs * 1e6, paper_s=paper,
+    return dict(kind="simulation", controller=controller, step_s=step, arm=arm, threads=threads, repeats=repeats,
+                wall_s_median=wall, cpu_s_median=cpu, total_s_median=statistics.median(totals),
+                simulated_s=simulated, rhs_calls=rhs, rhs_per_s=rhs / wall, us_per_rhs=wall / rhs * 1e6,
+                cpu_us_per_rhs=cpu / rhs * 1e6, paper_s=paper,
                 paper_ratio=paper / full_run_wall if paper and full_run_wall else None, status=result.status)
 
 
@@ -181,12 +184,13 @@ def _fmt(value, spec):
 
 def table(rows: list[dict]) -> str:
     """The rows as a plain-text table."""
-    head = (f"{'scenario':<34} {'wall s':>9} {'total s':>9} {'sim s':>6} {'RHS/s':>10} {'us/RHS':>8} "
-            f"{'paper s':>9} {'x paper':>9}  status")
+    head = (f"{'scenario':<38} {'wall s':>9} {'total s':>9} {'sim s':>6} {'RHS/s':>10} {'us/RHS':>8} "
+            f"{'CPU us':>8} {'paper s':>9} {'x paper':>9}  status")
     lines = [head, "-" * len(head)]
     for r in rows:
         if r["kind"] == "simulation":
-            name = f"{r['controller'].upper()} h={r['step_s']:g} s" + (", source arm" if r["arm"] == "source" else "")
+            name = (f"{r['controller'].upper()} h={r['step_s']:g} s" + (", source arm" if r["arm"] == "source" else "")
+                    + f", {r['threads']} thr")
         elif r["kind"] == "batch":
             name = (f"batch {r['simulations']} x FF+FB, {r['workers']} wk")
         else:
@@ -194,12 +198,15 @@ def table(rows: list[dict]) -> str:
         extra = ""
         if r["kind"] == "batch":
             extra = f"  {r['simulations_per_s']:.2f} sim/s, x{r['scaling_vs_1_worker']:.2f} vs 1 worker"
-        lines.append(f"{name:<34} {r['wall_s_median']:>9.4f} {r['total_s_median']:>9.4f} "
+        lines.append(f"{name:<38} {r['wall_s_median']:>9.4f} {r['total_s_median']:>9.4f} "
                      f"{_fmt(r.get('simulated_s'), '6.2f'):>6} "
                      f"{_fmt(r['rhs_per_s'], '10.3g'):>10} {_fmt(r['us_per_rhs'], '8.2f'):>8} "
+                     f"{_fmt(r.get('cpu_us_per_rhs'), '8.2f'):>8} "
                      f"{_fmt(r['paper_s'], '9.4g'):>9} {_fmt(r['paper_ratio'], '9.3g'):>9}  {r['status']}{extra}")
     lines.append("wall: integration; total: with set-up and post-processing; sim s: simulated time reached "
-                 "(x paper per simulated second when a run stops early); us/RHS includes the controller")
+                 "(x paper per simulated second when a run stops early); us/RHS: wall per RHS, including the "
+                 "controller; CPU us: CPU time per RHS, all threads; thr: threads (2: the feedforward computed "
+                 "ahead on a second thread)")
     return "\n".join(lines)
 
 
@@ -210,8 +217,9 @@ def run_all(repeats: int = 3, quick: bool = False, progress=print) -> list[dict]
         if quick and scenario in SINGLE_RUN:
             continue
         controller, step, arm = scenario
-        progress(f"timing {controller} at h = {step:g} s, {arm} arm ...")
-        rows.append(simulation_row(controller, step, 1 if scenario in SINGLE_RUN else repeats, arm))
+        for threads in THREADS:
+            progress(f"timing {controller} at h = {step:g} s, {arm} arm, {threads} thread(s) ...")
+            rows.append(simulation_row(controller, step, 1 if scenario in SINGLE_RUN else repeats, arm, threads))
     progress("timing cold start" + ("" if quick else " and first-ever compile (about a minute)") + " ...")
     rows += process_rows(repeats, compile_too=not quick)
     progress("timing batch throughput ...")

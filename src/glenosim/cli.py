@@ -74,7 +74,7 @@ def _cmd_run(args) -> int:
         step=None if adaptive else args.step, rtol=args.rtol, atol=args.atol,
         mode=("zoh-feedback" if args.hold == "feedback" else "zoh") if args.sample_period else "continuous",
         sample_period=args.sample_period,
-        hand_load=args.hand_load, duration=args.duration, feedback=args.feedback,
+        hand_load=args.hand_load, duration=args.duration, feedback=args.feedback, threads=args.threads,
     )
     from .results.result import COMPLETED_STATUSES, RESULT_FILES
 
@@ -155,6 +155,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--hold", choices=("feedback", "all"), default="feedback",
                      help="with --sample-period: hold only the feedback (the feedforward is a schedule of time, "
                           "evaluated at every stage) or the whole controller; default: %(default)s")
+    run.add_argument("--threads", type=int, choices=(1, 2), default=None,
+                     help="2: compute the feedforward (a function of time) ahead on a second thread, fixed steps "
+                          "only, bitwise the same results; 1 for runs sharing the cores, e.g. parallel sweeps "
+                          "(default: 2 where two cores are free)")
     run.add_argument("--hand-load", type=float, default=0.0, metavar="KG", help="mass held in the hand, kg")
     run.add_argument("--duration", type=float, default=None, help="simulated time, s (default: the motion's)")
     run.add_argument("--out", default="glenosim-out", help="output folder (default: %(default)s)")

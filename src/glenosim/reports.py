@@ -90,8 +90,10 @@ def run_table(result) -> str:
                   + (f"peak {peaks[worst]:.3g} N m on {worst.replace('_', ' ')}" if worst else "peak 0 N m")]
     else:
         lines += ["reserves: none used"]
-    counters = [f"{name} {value}" for name, value in s["counters"].items() if name != "wall_time_s"]
+    counters = [f"{name} {value}" for name, value in s["counters"].items() if name not in ("wall_time_s", "cpu_time_s")]
     if counters:
         lines += ["counters: " + ", ".join(counters)]
-    lines += [f"wall time {_number_text(s['wall_time_s'], '.3g')} s"]
+    cpu = s["counters"].get("cpu_time_s")
+    lines += [f"wall time {_number_text(s['wall_time_s'], '.3g')} s"
+              + (f" (CPU {_number_text(cpu, '.3g')} s, all threads)" if cpu is not None else "")]
     return "\n".join(lines)

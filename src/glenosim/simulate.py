@@ -22,6 +22,7 @@ from tqdm import tqdm
 
 from . import __version__
 from .control.controllers import controller as controller_kernel
+from .control.ahead import FeedforwardAhead, available_cores, evaluation_counts
 from .control.qp import DEFAULT_RESERVE_WEIGHT, QP_OK
 from .control.reference import Reference, paper_motion, read_motion
 from .dynamics.kernels import joint_reaction
@@ -80,6 +81,8 @@ class Settings:
     force_min: dict | None = None  # muscle name -> lower force bound, N (default 0)
     force_max: dict | None = None  # muscle name -> upper force bound, N (default the model's F_max)
     feedback: str = "pd"  # "pd": the paper's Eq. 7 with gain lambda; "lqr": sampled LQR (zoh-feedback only)
+    threads: int | None = None  # 2: the feedforward computed ahead on a second thread (glenosim.control.ahead);
+    # None: 2 where the process may use two cores; 1 for runs that share the cores (parallel sweeps)
     extra: dict = field(default_factory=dict)
 
     def check(self) -> None:
@@ -115,6 +118,15 @@ class Settings:
                              repr(self.sample_period))
         if self.atol is not None and self.rtol is None:
             raise InputError("atol", "an absolute tolerance only with rtol (adaptive steps)", repr(self.atol))
+        if self.threads not in (None, 1, 2):
+            raise InputError("threads", "1, 2 or None (2 where two cores are free)", repr(self.threads))
+
+    def feedforward_ahead(self) -> bool:
+        """Whether the run computes its feedforward ahead on a second thread: two threads, fixed steps and the
+        feedforward at every stage (continuous control or zoh-feedback with the PD feedback)."""
+        threads = self.threads if self.threads is not None else min(2, available_cores())
+        return (threads == 2 and self.step is not None and self.feedback != "lqr"
+                and self.mode in ("continuous", "zoh-feedback"))
 
 
 def _check_number(name, value, expected, *, low=None, positive=False, optional=False):
@@ -201,10 +213,11 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
     x[:3] = reference(0.0)[0]
     x[3:] = reference(0.0)[1]
 
+    ahead = FeedforwardAhead(sys, tableau.arrays()[3]) if settings.feedforward_ahead() else None
     times, states, controls = [], [], []
     counters = dict(steps=0, rejected_steps=0, rhs_calls=0, controller_calls=0)
     status, message = "ok", "finished"
-    start = wallclock.perf_counter()
+    start, cpu_start = wallclock.perf_counter(), wallclock.process_time()
     bar = tqdm(total=len(edges) - 1, desc="simulating", unit="chunk", delay=1.0, disable=not progress,
                leave=False)
     interrupt = _DeferredInterrupt()
@@ -225,7 +238,12 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
                     run = integrate_fixed(sampled.held_plant, sampled.held_controller, (sys, held), x, (t0, t1),
                                           settings.step, **common)
                 elif settings.step is not None:
-                    run = integrate_fixed(plant, controller_kernel, sys, x, (t0, t1), settings.step, **common)
+                    run_sys = ahead.start(t0, settings.step, round((t1 - t0) / settings.step)) if ahead else sys
+                    try:
+                        run = integrate_fixed(plant, controller_kernel, run_sys, x, (t0, t1), settings.step, **common)
+                    finally:
+                        if ahead:
+                            ahead.finish()
                 else:
                     run = integrate_adaptive(plant, controller_kernel, sys, x, (t0, t1), rtol=settings.rtol,
                                              atol=settings.atol if settings.atol is not None else settings.rtol,
@@ -256,7 +274,10 @@ def simulate(model="default", motion=None, settings: Settings | None = None, *, 
     finally:
         interrupt.restore()
         bar.close()
-    wall = wallclock.perf_counter() - start
+        if ahead:
+            ahead.close()
+    wall, cpu = wallclock.perf_counter() - start, wallclock.process_time() - cpu_start
+    counters.update(evaluation_counts(sys.work), cpu_time_s=cpu)
     t = np.concatenate(times) if times else np.zeros(0)
     xs = np.concatenate(states) if states else np.zeros((0, 6))
     us = np.concatenate(controls) if controls else np.zeros((0, 2 * model.n_muscles + 9))

@@ -7,11 +7,12 @@ arguments, and the stage loop allocates nothing).  The scratch is a dozen arrays
 (:class:`WorkArrays`), reached through named rows.  One SystemArrays serves one thread at a time, and its
 workspace belongs to it alone (never share ``work`` between systems).
 
-Two memo records make the scratch also a cache that never changes a result: the feedforward remembers the time
-it was last evaluated at, the actual-state terms the state (q, qd).  A call with bitwise the same argument reuses
+Memo records make the scratch also a cache that never changes a result: the feedforward remembers the last two
+times it was evaluated at, the actual-state terms the state (q, qd).  A call with bitwise the same argument reuses
 what the scratch holds (everything it depends on besides that argument is fixed for the system), any other
 argument recomputes it.  So the plant reuses the state terms the controller just computed at the same stage, and
-the feedforward at the end of one fixed step is reused at the start of the next; plant and controller stay pure.
+the feedforward at the end of one fixed step is reused at the start of the next (two records because a tableau's
+c = 1 stage need not be its last: RKF45 ends at c = 1/2); plant and controller stay pure.
 
 State ``x = (q, qd)`` (rad, rad/s; coordinates flexion, abduction, external_rotation).  Control ``u`` (see :data:`CONTROL_LAYOUT`) holds the muscle forces of the feedforward and
 feedback parts (N), their reserve torques (N m, generalized) and bookkeeping flags.
@@ -24,6 +25,7 @@ from numba import njit
 
 from .dynamics.kernels import lump_point_load
 from .geometry.arrays import MuscleArrays
+from .integrate.handoff import load_acquire, spin_pause, store_release
 from .kinematics.girdle import KinematicsArrays, kinematics_arrays
 from .model.spec import Model
 from .state import StateBuffers, state_terms_into
@@ -54,6 +56,11 @@ class WorkArrays(NamedTuple):
     vectors: np.ndarray  # (N_VECTORS, 3) named 3-vectors, see the row constants
     muscle_vectors: np.ndarray  # (N_MUSCLE_VECTORS, n) named n-vectors, N, see the row constants
     memo: np.ndarray  # (2, MEMO_SIZE) memo records of the desired and the actual state, NaN when empty
+    previous_feedforward: np.ndarray  # (FEEDFORWARD_RECORD + n,) the feedforward before the current one
+    counts: np.ndarray  # (N_COUNTS,) int64: evaluations so far, see the COUNT_* entries
+    schedule_time: np.ndarray  # (m,) feedforward times computed ahead by a second thread (control.ahead)
+    schedule: np.ndarray  # (m, FEEDFORWARD_RECORD + n) their feedforward records
+    schedule_state: np.ndarray  # (N_SCHEDULE_STATE,) int64 hand-off counters, see SCHEDULE_*
 
 
 DESIRED, ACTUAL = 0, 1  # first index of the state-term arrays: along the desired motion (feedforward), at x
@@ -69,6 +76,18 @@ MEMO_SIZE = 8
 """Memo record layout: the key (desired: t; actual: q then qd) from entry 0, then the remembered outcome."""
 MEMO_FF_QP_STATUS, MEMO_FF_WRAP_FAILURES = 1, 2  # desired record: after the time
 MEMO_WRAP_FAILURES = 6  # actual record: after q and qd
+FEEDFORWARD_ROWS = (Q_D, QD_D, QDD_D, RESERVE_FF)
+FEEDFORWARD_RECORD = MEMO_SIZE + 3 * len(FEEDFORWARD_ROWS)
+"""A feedforward record: the desired memo record, then the rows FEEDFORWARD_ROWS, then FORCE_FF (n)."""
+COUNT_FEEDFORWARD, COUNT_ACTUAL, COUNT_SCHEDULED = range(3)
+"""Entries of WorkArrays.counts: feedforward records computed with this workspace, actual-state terms computed,
+feedforward records taken from a schedule."""
+N_COUNTS = COUNT_SCHEDULED + 1
+SCHEDULE_FILLED, SCHEDULE_CURSOR, SCHEDULE_DONE, SCHEDULE_STOP, SCHEDULE_PATIENCE = range(5)
+"""Entries of WorkArrays.schedule_state: records complete below this index (written by the producer); the next
+record the consumer asks for (written by the consumer); the producer has finished; the consumer asks it to stop;
+how many pauses the consumer waits for a record before it computes it itself (see glenosim.control.ahead)."""
+N_SCHEDULE_STATE = SCHEDULE_PATIENCE + 1
 
 
 def work_arrays(n_muscles: int) -> WorkArrays:
@@ -77,7 +96,9 @@ def work_arrays(n_muscles: int) -> WorkArrays:
     return WorkArrays(np.zeros((2, 4, 3, 3)), np.zeros((2, 4, 3)), np.zeros((2, 3, 3)), np.zeros((2, 3, 3)),
                       np.zeros((2, 3, 3)), np.zeros((2, n)), np.zeros((2, 3, n, 3)), np.zeros((2, 3, n)),
                       np.zeros((2, n), dtype=np.int64), np.zeros((N_VECTORS, 3)), np.zeros((N_MUSCLE_VECTORS, n)),
-                      np.full((2, MEMO_SIZE), np.nan))
+                      np.full((2, MEMO_SIZE), np.nan), np.full(FEEDFORWARD_RECORD + n, np.nan),
+                      np.zeros(N_COUNTS, dtype=np.int64), np.zeros(0), np.zeros((0, FEEDFORWARD_RECORD + n)),
+                      np.zeros(N_SCHEDULE_STATE, dtype=np.int64))
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
@@ -172,6 +193,49 @@ def holds_feedforward(work, t):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
+def move_feedforward(work, record, take, give):
+    """Move the current feedforward record of ``work`` (its desired memo record, rows :data:`FEEDFORWARD_ROWS`
+    and :data:`FORCE_FF`) and ``record`` (layout :data:`FEEDFORWARD_RECORD`): ``take`` copies ``record`` into the
+    current one, ``give`` the current one into ``record``, both exchange them."""
+    memo = work.memo[DESIRED]
+    for i in range(MEMO_SIZE):
+        memo[i], record[i] = (record[i] if take else memo[i]), (memo[i] if give else record[i])
+    k = MEMO_SIZE
+    for row in FEEDFORWARD_ROWS:
+        v = work.vectors[row]
+        for i in range(3):
+            v[i], record[k] = (record[k] if take else v[i]), (v[i] if give else record[k])
+            k += 1
+    force = work.muscle_vectors[FORCE_FF]
+    for j in range(force.shape[0]):
+        force[j], record[k + j] = (record[k + j] if take else force[j]), (force[j] if give else record[k + j])
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def take_scheduled(work, t):
+    """Make the schedule's next record the current feedforward if it is that of time t (s), waiting up to the
+    schedule's patience for the producer to publish it; True when taken.  Either way a time asked for in its
+    turn moves the cursor on, so the producer skips what the consumer computes itself."""
+    state = work.schedule_state
+    k = state[SCHEDULE_CURSOR]
+    if k >= work.schedule_time.shape[0] or work.schedule_time[k] != t:
+        return False
+    waited = 0
+    while load_acquire(state, SCHEDULE_FILLED) <= k:
+        if waited >= state[SCHEDULE_PATIENCE] or load_acquire(state, SCHEDULE_DONE) != 0:
+            break
+        spin_pause()
+        waited += 1
+    taken = load_acquire(state, SCHEDULE_FILLED) > k
+    store_release(state, SCHEDULE_CURSOR, k + 1)  # the producer skips entries below the cursor
+    if not taken:
+        return False
+    move_feedforward(work, work.schedule[k], True, False)
+    work.counts[COUNT_SCHEDULED] += 1
+    return True
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
 def actual_terms_into(sys, q, qd):
     """Fill the :data:`ACTUAL` state terms of ``sys.work`` at the state (q rad, qd rad/s) unless they already
     hold that state (its memo record); returns the number of failed muscle wraps.  No allocation."""
@@ -187,6 +251,7 @@ def compute_actual_terms(sys, q, qd):
     memo = sys.work.memo[ACTUAL]
     memo[0] = np.nan  # empty until the terms are complete
     failures = state_terms_into(sys, q, qd, state_buffers_of(sys.work, ACTUAL))
+    sys.work.counts[COUNT_ACTUAL] += 1
     for i in range(3):
         memo[i] = q[i]
         memo[3 + i] = qd[i]

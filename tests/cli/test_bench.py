@@ -8,17 +8,19 @@ import pytest
 from glenosim.bench import PAPER_S, simulation_row, table
 
 
-@pytest.mark.parametrize("arm", ["default", "source"])
-def test_simulation_row_has_the_documented_fields(arm):
-    row = simulation_row("ff+fb", 0.1, repeats=2, arm=arm)
+@pytest.mark.parametrize("arm, threads", [("default", 1), ("source", 1), ("default", 2)])
+def test_simulation_row_has_the_documented_fields(arm, threads):
+    row = simulation_row("ff+fb", 0.1, repeats=2, arm=arm, threads=threads)
     row = json.loads(json.dumps(row))  # what --json writes
     assert row["controller"] == "ff+fb" and row["step_s"] == 0.1 and row["arm"] == arm
+    assert row["threads"] == threads
     assert row["paper_s"] == pytest.approx(PAPER_S[("ff+fb", 0.1)])
     assert row["rhs_calls"] == 6 * 72  # RKF45: six stages per step, 72 steps of 0.1 s
     assert row["simulated_s"] == pytest.approx(7.2)
     assert row["us_per_rhs"] == pytest.approx(row["wall_s_median"] / row["rhs_calls"] * 1e6)
     assert row["rhs_per_s"] == pytest.approx(row["rhs_calls"] / row["wall_s_median"])
+    assert row["cpu_us_per_rhs"] == pytest.approx(row["cpu_s_median"] / row["rhs_calls"] * 1e6)
     assert row["paper_ratio"] == pytest.approx(row["paper_s"] / row["wall_s_median"])
     assert row["total_s_median"] >= row["wall_s_median"] > 0
-    assert "FF+FB h=0.1 s" in table([row])
+    assert f"FF+FB h=0.1 s{', source arm' if arm == 'source' else ''}, {threads} thr" in table([row])
 

@@ -22,7 +22,7 @@ from glenosim.control.reference import paper_motion
 from glenosim.integrate.solve import integrate_fixed
 from glenosim.integrate.tableau import RKF45
 from glenosim.model.load import load_model
-from glenosim.system import ACTUAL, DESIRED, build_system, control_layout
+from glenosim.system import ACTUAL, COUNT_ACTUAL, COUNT_FEEDFORWARD, DESIRED, build_system, control_layout
 
 RELATIVE_TOLERANCE = 1e-12  # of each array's largest magnitude (at least 1 in its unit)
 
@@ -108,6 +108,7 @@ CALL_ORDERS = {  # (time s, state offset index) of a sequence of calls, repeats 
     "stage pattern": [(0.5, 0), (0.5, 0), (0.6, 1), (0.6, 1), (0.5, 0), (0.6, 2)],
     "same time, new state": [(1.2, 0), (1.2, 1), (1.2, 2), (1.2, 0)],
     "same state, new time": [(2.0, 0), (2.1, 0), (2.0, 0)],
+    "two times alternating": [(0.5, 0), (0.6, 1), (0.5, 2), (0.6, 0), (0.7, 1), (0.5, 0), (0.7, 2)],
 }
 
 
@@ -132,3 +133,21 @@ def test_workspace_memo_never_changes_a_result(order, controller_name):
         assert np.array_equal(xdot, plant(t, x, u, fresh()))
         assert np.array_equal(shared.work.memo[ACTUAL, :6], x)
         assert shared.work.memo[DESIRED, 0] == t
+
+
+@pytest.mark.parametrize("controller_name", ["ff", "ff+fb"])
+def test_fixed_step_evaluates_each_feedforward_time_once(controller_name):
+    """RKF45 at a fixed step asks for the feedforward at six stage times per step, one of them (c = 1, not the
+    last stage) where the next step starts: the memo's two records make that five evaluations per step, plus the
+    start; the actual-state terms are evaluated once per stage (the plant reuses the controller's)."""
+    model, motion = load_model("default"), paper_motion()
+    sys_ = build_system(model, motion.knots, motion.coeffs, controller=controller_name)
+    x0 = np.concatenate(motion(0.0)[:2]) + START_OFFSET
+    n_steps = 40
+    run = integrate_fixed(plant, controller, sys_, x0, (0.0, n_steps * 1e-3), 1e-3, tableau=RKF45)
+    assert run.counters.steps == n_steps
+    # integrate_fixed's probe call of controller and plant at (t0, x0) computes what the first stage reuses; the
+    # control stored at the last output time comes from one more controller call, at the final state
+    final_control = controller_name != "ff"  # FF-only needs no state terms at x
+    assert sys_.work.counts[COUNT_FEEDFORWARD] == 5 * n_steps + 1
+    assert sys_.work.counts[COUNT_ACTUAL] == run.counters.rhs_calls + final_control

@@ -23,6 +23,7 @@ from ..system import (
     ACTUAL,
     CONTROLLER_FF,
     CONTROLLER_FF_FB_SINGLE_QP,
+    COUNT_FEEDFORWARD,
     DEMAND,
     DESIRED,
     FORCE_FB,
@@ -42,7 +43,9 @@ from ..system import (
     V,
     actual_terms_into,
     holds_feedforward,
+    move_feedforward,
     state_buffers_of,
+    take_scheduled,
 )
 from .qp import solve_load_sharing
 from .reference import evaluate
@@ -58,12 +61,17 @@ def _demand(M, qdd, C, G, out):
 @njit(cache=True, error_model="numpy", forceinline=True)
 def feedforward_into(t, sys):
     """Feedforward at time t (s) into ``sys.work``: the desired state terms, rows Q_D, QD_D, QDD_D (rad, rad/s,
-    rad/s^2), FORCE_FF (N) and RESERVE_FF (N m), unless they are already those of time t (the memo record).
+    rad/s^2), FORCE_FF (N) and RESERVE_FF (N m), unless they are already those of time t: the current or the
+    previous record (a miss of the current one swaps the two, so a computation overwrites the older), or the next
+    record of a schedule computed ahead (:mod:`glenosim.control.ahead`).
     Returns ``(qp_status, wrap_failures)``.  No allocation."""
-    if holds_feedforward(sys.work, t):
-        memo = sys.work.memo[DESIRED]
-        return int(memo[MEMO_FF_QP_STATUS]), int(memo[MEMO_FF_WRAP_FAILURES])
-    return _compute_feedforward(t, sys)
+    w = sys.work
+    if not holds_feedforward(w, t):
+        move_feedforward(w, w.previous_feedforward, True, True)
+        if not holds_feedforward(w, t) and not take_scheduled(w, t):
+            return _compute_feedforward(t, sys)
+    memo = w.memo[DESIRED]
+    return int(memo[MEMO_FF_QP_STATUS]), int(memo[MEMO_FF_WRAP_FAILURES])
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
@@ -81,6 +89,7 @@ def _compute_feedforward(t, sys):
     lam[:] = 0.0
     status, _ = solve_load_sharing(w.B[DESIRED], demand, sys.weights, sys.force_min, sys.force_max,
                                    sys.reserve_weight, lam, w.muscle_vectors[FORCE_FF], vec[RESERVE_FF])
+    w.counts[COUNT_FEEDFORWARD] += 1
     memo[0] = t
     memo[MEMO_FF_QP_STATUS] = status
     memo[MEMO_FF_WRAP_FAILURES] = fail_d
@@ -99,7 +108,7 @@ def feedforward(t, sys, force_out, reserve_out):
     return status, fail_d
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def controller(t, x, sys):
     """Control vector u (layout :func:`glenosim.system.control_layout`) at time t (s) and state x."""
     n = sys.muscles.point_body.shape[0]

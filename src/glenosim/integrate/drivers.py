@@ -40,7 +40,7 @@ TIME_EPS = 4.0 * np.finfo(np.float64).eps
 """Events (output times, sample instants, the end time) closer than ``TIME_EPS * max(1, |t|)`` s coincide."""
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def fixed_kernel(plant, controller, params, a, b, c, fsal, x0, t0, h, n_steps, steps_per_sample, out_steps, limit):
     """Fixed-step driver; ``steps_per_sample = 0`` means continuous control.
 
@@ -110,7 +110,7 @@ def fixed_kernel(plant, controller, params, a, b, c, fsal, x0, t0, h, n_steps, s
     return status, fault_index, t0 + i_reached * h, j, x_out, u_out, x, counts
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def adaptive_kernel(
     plant,
     controller,

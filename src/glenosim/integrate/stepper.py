@@ -61,6 +61,13 @@ def state_fault(x, limit):
 
 
 @njit(cache=True)
+def stage_time(t, c, h, t_next):
+    """Time (s) of the stage with node ``c`` of the step ``h`` from ``t`` to ``t_next``: ``t_next`` itself for
+    ``c = 1`` (bitwise the time the next step starts from; ``t + h`` may round differently)."""
+    return t_next if c == 1.0 else t + c * h
+
+
+@njit(cache=True)
 def store_row(values, out, row):
     """``out[row, :] = values`` for a 1-D ``values``."""
     for i in range(values.shape[0]):
@@ -90,8 +97,8 @@ def first_stage(plant, controller, params, t, x, hold, u_now, u_valid, K):
 def later_stages(plant, controller, params, a, c, t, x, h, t_next, hold, u_now, K, x_stage, u_last):
     """Fill ``K[1:]`` for a step ``h`` (s) from ``(t, x)`` to ``t_next`` given ``K[0]``.
 
-    A stage with ``c = 1`` is evaluated at ``t_next``, bitwise the time the next step starts from (``t + h`` may
-    round differently), so that work a controller remembers from its last time is found there again.
+    A stage with ``c = 1`` is evaluated at ``t_next`` (:func:`stage_time`), so that work a controller remembers
+    from that time is found there again at the next step.
 
     ``u_now`` is the held input in hold mode; in continuous mode every stage calls the controller and the
     last stage's input is copied to ``u_last`` (for FSAL reuse).  Returns ``(rhs_calls, controller_calls)``.
@@ -100,7 +107,7 @@ def later_stages(plant, controller, params, a, c, t, x, h, t_next, hold, u_now, 
     n_ctrl = 0
     for s in range(1, n_stages):
         stage_state(x, h, a, K, s, x_stage)
-        ts = t_next if c[s] == 1.0 else t + c[s] * h
+        ts = stage_time(t, c[s], h, t_next)
         if hold:
             store_row(plant(ts, x_stage, u_now, params), K, s)
         else:
