@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit
 
 from .control.controllers import feedforward_into
+from .integrate.borrow import borrowed
 from .state import solve3_into
 from .system import (
     ACTUAL,
@@ -31,6 +32,7 @@ from .system import (
 @njit(cache=True, error_model="numpy", nogil=True)
 def plant(t, x, u, sys):
     """State derivative: qdd = M^-1 (B (F_ff + F_fb) + reserves - C - G)."""
+    sys = borrowed(sys)  # the caller holds sys until we return: no reference counting of its views here
     w = sys.work
     n = sys.weights.shape[0]
     if sys.feedforward_in_plant:

@@ -18,6 +18,7 @@ result).
 import numpy as np
 from numba import njit
 
+from ..integrate.borrow import borrowed
 from ..state import state_terms_into
 from ..system import (
     ACTUAL,
@@ -111,6 +112,7 @@ def feedforward(t, sys, force_out, reserve_out):
 @njit(cache=True, error_model="numpy", nogil=True)
 def controller(t, x, sys):
     """Control vector u (layout :func:`glenosim.system.control_layout`) at time t (s) and state x."""
+    sys = borrowed(sys)  # the caller holds sys until we return: no reference counting of its views here
     n = sys.muscles.point_body.shape[0]
     w = sys.work
     status_ff, fail_d = feedforward_into(t, sys)

@@ -7,7 +7,11 @@ Runge-Kutta stage, which cost more than the stage's dynamics.  :func:`borrowed` 
 array's owner pointer cleared: numba skips reference counting for arrays without an owner.
 
 A borrowed view is only valid while something else keeps its arrays alive.  The drivers borrow their own
-arguments, which the caller holds until the driver returns, and never return a borrowed array.  Called from plain
+arguments, which the caller holds until the driver returns, and never return a borrowed array.  The plant and the
+controller borrow the system they are given for the same reason: a driver calls them through function pointers,
+so they are compiled without knowing that the system is borrowed, and every view they take of it (hundreds per
+call, once their kernels are inlined) would be reference-counted (plant 2.8 -> 2.2 us, FF controller 4.1 -> 3.2 us
+per call, measured in compiled loops).  Called from plain
 Python (the reference path) it returns its argument unchanged.
 """
 
