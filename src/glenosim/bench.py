@@ -47,6 +47,7 @@ SCENARIOS = (("ff+fb", 0.01, "default"), ("ff+fb", 0.1, "default"), ("ff", 0.01,
 (:func:`glenosim.reproduce.source_arm_model`), on which FF-only at 1e-5 s completes all 720,000 steps as the
 paper's run did (with the default arm it leaves the motion at 2.7 s)."""
 SINGLE_RUN = {("ff", 1e-5, "default"), ("ff", 1e-5, "source")}  # 720,000 steps: measured once
+EVALUATION_TIMES = 7201  # distinct times along the motion for the one-evaluation row
 THREADS = (1, 2)  # every scenario on one thread and with the feedforward ahead on a second
 COLD_START_DURATION_S = 0.1  # s simulated by the cold-start and compile runs
 PAPER_DURATION_S = 7.2  # s, the paper's motion
@@ -92,6 +93,37 @@ def simulation_row(controller: str, step: float, repeats: int, arm: str = "defau
                 simulated_s=simulated, rhs_calls=rhs, rhs_per_s=rhs / wall, us_per_rhs=wall / rhs * 1e6,
                 cpu_us_per_rhs=cpu / rhs * 1e6, paper_s=paper,
                 paper_ratio=paper / full_run_wall if paper and full_run_wall else None, status=result.status)
+
+
+def evaluation_row(repeats: int) -> dict:
+    """Median time of one feedforward evaluation at distinct times along the paper's motion, on one thread: the
+    unit the speed issue calls one RHS evaluation (pose, 11 muscle paths, 3 x 3 inverse dynamics, one 11-variable
+    load-sharing QP).  A stage of the closed loop costs more: it also evaluates the plant at the actual state."""
+    import numpy as np
+
+    from .control.reference import paper_motion
+    from .model.load import load_model
+    from .system import build_system
+
+    motion = paper_motion()
+    sys_ = build_system(load_model("default"), motion.knots, motion.coeffs, controller="ff")
+    times = np.linspace(0.0, motion.duration, EVALUATION_TIMES)
+    _feedforward_loop(sys_, times[:2])  # compile or load the cache
+    walls = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        _feedforward_loop(sys_, times)
+        walls.append((time.perf_counter() - start) / times.size)
+    wall = statistics.median(walls)
+    return dict(kind="evaluation", controller="ff", step_s=None, repeats=repeats, evaluations=times.size,
+                wall_s_median=wall * times.size, total_s_median=wall * times.size, rhs_calls=None, rhs_per_s=None,
+                us_per_rhs=wall * 1e6, cpu_us_per_rhs=None, paper_s=None, paper_ratio=None, status="ok")
+
+
+def _feedforward_loop(sys_, times):
+    from .control.ahead import feedforward_loop
+
+    return feedforward_loop(sys_, times)
 
 
 def _timed_run(env: dict, out: Path) -> float:
@@ -193,6 +225,8 @@ def table(rows: list[dict]) -> str:
                     + f", {r['threads']} thr")
         elif r["kind"] == "batch":
             name = (f"batch {r['simulations']} x FF+FB, {r['workers']} wk")
+        elif r["kind"] == "evaluation":
+            name = "one evaluation: 11 paths, dyn., QP"
         else:
             name = r["kind"].replace("_", " ") + f" (run {COLD_START_DURATION_S:g} s)"
         extra = ""
@@ -220,6 +254,8 @@ def run_all(repeats: int = 3, quick: bool = False, progress=print) -> list[dict]
         for threads in THREADS:
             progress(f"timing {controller} at h = {step:g} s, {arm} arm, {threads} thread(s) ...")
             rows.append(simulation_row(controller, step, 1 if scenario in SINGLE_RUN else repeats, arm, threads))
+    progress("timing one evaluation (11 muscle paths, dynamics, one QP) ...")
+    rows.append(evaluation_row(max(repeats, 5)))
     progress("timing cold start" + ("" if quick else " and first-ever compile (about a minute)") + " ...")
     rows += process_rows(repeats, compile_too=not quick)
     progress("timing batch throughput ...")

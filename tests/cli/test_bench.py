@@ -3,9 +3,15 @@ counters (timings are printed, never asserted)."""
 
 import json
 
+import numpy as np
 import pytest
 
+from glenosim import bench
 from glenosim.bench import PAPER_S, simulation_row, table
+from glenosim.control.ahead import feedforward_loop
+from glenosim.control.reference import paper_motion
+from glenosim.model.load import load_model
+from glenosim.system import COUNT_FEEDFORWARD, build_system
 
 
 @pytest.mark.parametrize("arm, threads", [("default", 1), ("source", 1), ("default", 2)])
@@ -24,3 +30,15 @@ def test_simulation_row_has_the_documented_fields(arm, threads):
     assert row["total_s_median"] >= row["wall_s_median"] > 0
     assert f"FF+FB h=0.1 s{', source arm' if arm == 'source' else ''}, {threads} thr" in table([row])
 
+
+
+def test_evaluation_row_times_one_feedforward_per_time(monkeypatch):
+    monkeypatch.setattr(bench, "EVALUATION_TIMES", 50)
+    row = json.loads(json.dumps(bench.evaluation_row(repeats=2)))
+    assert row["kind"] == "evaluation" and row["evaluations"] == 50
+    assert row["us_per_rhs"] == pytest.approx(row["wall_s_median"] / 50 * 1e6)
+    assert "one evaluation: 11 paths" in table([row])
+    motion = paper_motion()
+    sys_ = build_system(load_model("default"), motion.knots, motion.coeffs, controller="ff")
+    feedforward_loop(sys_, np.linspace(0.0, motion.duration, 50))
+    assert sys_.work.counts[COUNT_FEEDFORWARD] == 50  # distinct times: every one evaluated, none from a memo

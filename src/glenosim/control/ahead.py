@@ -88,6 +88,17 @@ def fill_schedule(sys, times, records, state):
     store_release(state, SCHEDULE_DONE, 1)
 
 
+@njit(cache=True, error_model="numpy")
+def feedforward_loop(sys, times):
+    """Evaluate the feedforward at each of ``times`` (s) on ``sys`` in turn, on this thread (a benchmark of one
+    evaluation); returns the sum of the QP status codes."""
+    sys = borrowed(sys)  # the caller holds sys until we return
+    total = 0
+    for k in range(times.shape[0]):
+        total += feedforward_into(times[k], sys)[0]
+    return total
+
+
 def available_cores() -> int:
     """Cores this process may run on."""
     try:
