@@ -11,8 +11,8 @@ arguments, which the caller holds until the driver returns, and never return a b
 controller borrow the system they are given for the same reason: a driver calls them through function pointers,
 so they are compiled without knowing that the system is borrowed, and every view they take of it (hundreds per
 call, once their kernels are inlined) would be reference-counted (plant 2.8 -> 2.2 us, FF controller 4.1 -> 3.2 us
-per call, measured in compiled loops).  Called from plain
-Python (the reference path) it returns its argument unchanged.
+per call, measured in compiled loops).  Called from plain Python (the reference path) it returns its argument
+unchanged.
 """
 
 from numba import types

@@ -6,7 +6,8 @@ release/acquire pair of the C++ memory model, emitted as LLVM atomic instruction
 compiler may keep a value read in a waiting loop in a register for ever.  :func:`spin_pause` tells the processor
 that a loop is waiting (x86 ``pause``, ARM ``yield``), which leaves the core's resources to a sibling thread.
 
-From plain Python (the reference path) the three are ordinary indexing and a no-op.
+Compiled, the index is not bounds-checked (the callers use fixed entries of a fixed-size state array).  From plain
+Python (the reference path) the three are ordinary indexing and a no-op.
 """
 
 import platform
