@@ -101,6 +101,7 @@ def evaluation_row(repeats: int) -> dict:
     load-sharing QP).  A stage of the closed loop costs more: it also evaluates the plant at the actual state."""
     import numpy as np
 
+    from .control.ahead import feedforward_loop
     from .control.reference import paper_motion
     from .model.load import load_model
     from .system import build_system
@@ -108,22 +109,16 @@ def evaluation_row(repeats: int) -> dict:
     motion = paper_motion()
     sys_ = build_system(load_model("default"), motion.knots, motion.coeffs, controller="ff")
     times = np.linspace(0.0, motion.duration, EVALUATION_TIMES)
-    _feedforward_loop(sys_, times[:2])  # compile or load the cache
+    feedforward_loop(sys_, times[:2])  # compile or load the cache
     walls = []
     for _ in range(repeats):
         start = time.perf_counter()
-        _feedforward_loop(sys_, times)
+        feedforward_loop(sys_, times)
         walls.append((time.perf_counter() - start) / times.size)
     wall = statistics.median(walls)
     return dict(kind="evaluation", controller="ff", step_s=None, repeats=repeats, evaluations=times.size,
                 wall_s_median=wall * times.size, total_s_median=wall * times.size, rhs_calls=None, rhs_per_s=None,
                 us_per_rhs=wall * 1e6, cpu_us_per_rhs=None, paper_s=None, paper_ratio=None, status="ok")
-
-
-def _feedforward_loop(sys_, times):
-    from .control.ahead import feedforward_loop
-
-    return feedforward_loop(sys_, times)
 
 
 def _timed_run(env: dict, out: Path) -> float:

@@ -25,6 +25,7 @@ from glenosim.system import (
     SCHEDULE_FILLED,
     SCHEDULE_PATIENCE,
     build_system,
+    move_feedforward,
     take_scheduled,
 )
 
@@ -75,7 +76,7 @@ def _record_at(t):
     sys_ = _system()
     feedforward_into(t, sys_)
     out = np.empty(sys_.work.previous_feedforward.shape[0])
-    ahead.move_feedforward(sys_.work, out, False, True)
+    move_feedforward(sys_.work, out, False, True)
     return out
 
 
