@@ -9,7 +9,7 @@ import pytest
 from glenosim.commands import bench
 from glenosim.commands.bench import PAPER_S, simulation_row, table
 from glenosim.engine.ahead import feedforward_loop
-from glenosim.engine.system import COUNT_FEEDFORWARD, build_system
+from glenosim.engine.system import COUNT_FEEDFORWARD, build_system, new_workspace
 from glenosim.model.load import load_model
 from glenosim.motion.library import paper_motion
 
@@ -40,6 +40,7 @@ def test_evaluation_row_times_one_feedforward_per_time(monkeypatch):
     assert row["us_per_rhs"] == pytest.approx(row["wall_s_median"] / 50 * 1e6)
     assert "one evaluation: 11 paths" in table([row])
     motion = paper_motion()
-    sys_ = build_system(load_model("default"), motion.knots, motion.coeffs, controller="ff")
-    feedforward_loop(sys_, np.linspace(0.0, motion.duration, 50))
-    assert sys_.work.counts[COUNT_FEEDFORWARD] == 50  # distinct times: every one evaluated, none from a memo
+    system = build_system(load_model("default"), motion.knots, motion.coeffs, controller="ff")
+    work = new_workspace(system)
+    feedforward_loop(system, work, np.linspace(0.0, motion.duration, 50))
+    assert work.counts[COUNT_FEEDFORWARD] == 50  # distinct times: every one evaluated, none from a memo

@@ -18,7 +18,15 @@ import pytest
 
 from glenosim.engine.controller import controller
 from glenosim.engine.plant import plant
-from glenosim.engine.system import ACTUAL, COUNT_ACTUAL, COUNT_FEEDFORWARD, DESIRED, build_system, control_layout
+from glenosim.engine.system import (
+    COUNT_ACTUAL,
+    COUNT_FEEDFORWARD,
+    DIAGNOSTICS,
+    MEMO_TIME,
+    build_system,
+    control_layout,
+    new_workspace,
+)
 from glenosim.integrate.solve import integrate_fixed
 from glenosim.integrate.tableau import RKF45
 from glenosim.model.load import load_model
@@ -45,7 +53,7 @@ REFERENCE_SCRIPT = textwrap.dedent(
     from glenosim.integrate import drivers
     from glenosim.integrate.tableau import RKF45
     from glenosim.model.load import load_model
-    from glenosim.engine.system import build_system
+    from glenosim.engine.system import build_system, new_workspace
 
     assert not hasattr(plant, "py_func"), "numba JIT is not disabled"
     cases, offset, out = json.loads(sys.argv[1]), np.array(json.loads(sys.argv[2])), sys.argv[3]
@@ -53,12 +61,13 @@ REFERENCE_SCRIPT = textwrap.dedent(
     a, b, _, c = RKF45.arrays()
     results = {}
     for name, (ctrl, mode, step, duration, period) in cases.items():
-        sys_ = build_system(model, motion.knots, motion.coeffs, controller=ctrl,
-                            hold_feedback=mode == "zoh-feedback")
+        system = build_system(model, motion.knots, motion.coeffs, controller=ctrl,
+                              hold_feedback=mode == "zoh-feedback")
         x0 = np.concatenate(motion(0.0)[:2]) + offset
         n_steps = int(round(duration / step))
         per_sample = int(round(period / step)) if period else 0
-        raw = drivers.fixed_kernel(plant, controller, sys_, a, b, c, RKF45.fsal, x0, 0.0, step, n_steps,
+        params = (system, new_workspace(system))
+        raw = drivers.fixed_kernel(plant, controller, params, a, b, c, RKF45.fsal, x0, 0.0, step, n_steps,
                                    per_sample, np.arange(n_steps + 1), np.full(6, np.inf))
         results[name + "_x"], results[name + "_u"] = raw[4], raw[5]
     np.savez(out, **results)
@@ -77,10 +86,10 @@ def reference(tmp_path_factory):
 
 def _compiled(ctrl, mode, step, duration, period):
     model, motion = load_model("default"), paper_motion()
-    sys_ = build_system(model, motion.knots, motion.coeffs, controller=ctrl,
-                        hold_feedback=mode == "zoh-feedback")
+    system = build_system(model, motion.knots, motion.coeffs, controller=ctrl,
+                          hold_feedback=mode == "zoh-feedback")
     x0 = np.concatenate(motion(0.0)[:2]) + START_OFFSET
-    return integrate_fixed(plant, controller, sys_, x0, (0.0, duration), step, tableau=RKF45,
+    return integrate_fixed(plant, controller, (system, new_workspace(system)), x0, (0.0, duration), step, tableau=RKF45,
                            sample_period=period)
 
 
@@ -115,14 +124,16 @@ CALL_ORDERS = {  # (time s, state offset index) of a sequence of calls, repeats 
 @pytest.mark.parametrize("order", CALL_ORDERS)
 @pytest.mark.parametrize("controller_name", ["ff", "ff+fb", "ff+fb-single"])
 def test_workspace_memo_never_changes_a_result(order, controller_name):
-    """Controller and plant called in any order on one system (so its memo records are hit or missed) give
-    bitwise the results of the same calls each on a fresh system (empty workspace)."""
+    """Controller and plant called in any order on one workspace (so its memo records are hit or missed) give
+    bitwise the results of the same calls each on a fresh workspace."""
     model, motion = load_model("default"), paper_motion()
     rng = np.random.default_rng(7)
     offsets = rng.normal(scale=[0.05, 0.05, 0.05, 0.2, 0.2, 0.2], size=(3, 6))
 
+    system = build_system(model, motion.knots, motion.coeffs, controller=controller_name)
+
     def fresh():
-        return build_system(model, motion.knots, motion.coeffs, controller=controller_name)
+        return system, new_workspace(system)
 
     shared = fresh()
     for t, k in CALL_ORDERS[order]:
@@ -131,8 +142,8 @@ def test_workspace_memo_never_changes_a_result(order, controller_name):
         xdot = plant(t, x, u, shared)
         assert np.array_equal(u, controller(t, x, fresh()), equal_nan=True)
         assert np.array_equal(xdot, plant(t, x, u, fresh()))
-        assert np.array_equal(shared.work.memo[ACTUAL, :6], x)
-        assert shared.work.memo[DESIRED, 0] == t
+        assert np.array_equal(shared[1].actual_memo[:6], x)
+        assert shared[1].feedforward_memo[MEMO_TIME] == t
 
 
 @pytest.mark.parametrize("controller_name", ["ff", "ff+fb"])
@@ -141,13 +152,30 @@ def test_fixed_step_evaluates_each_feedforward_time_once(controller_name):
     last stage) where the next step starts: the memo's two records make that five evaluations per step, plus the
     start; the actual-state terms are evaluated once per stage (the plant reuses the controller's)."""
     model, motion = load_model("default"), paper_motion()
-    sys_ = build_system(model, motion.knots, motion.coeffs, controller=controller_name)
+    system = build_system(model, motion.knots, motion.coeffs, controller=controller_name)
+    work = new_workspace(system)
     x0 = np.concatenate(motion(0.0)[:2]) + START_OFFSET
     n_steps = 40
-    run = integrate_fixed(plant, controller, sys_, x0, (0.0, n_steps * 1e-3), 1e-3, tableau=RKF45)
+    run = integrate_fixed(plant, controller, (system, work), x0, (0.0, n_steps * 1e-3), 1e-3, tableau=RKF45)
     assert run.counters.steps == n_steps
     # integrate_fixed's probe call of controller and plant at (t0, x0) computes what the first stage reuses; the
     # control stored at the last output time comes from one more controller call, at the final state
     final_control = controller_name != "ff"  # FF-only needs no state terms at x
-    assert sys_.work.counts[COUNT_FEEDFORWARD] == 5 * n_steps + 1
-    assert sys_.work.counts[COUNT_ACTUAL] == run.counters.rhs_calls + final_control
+    assert work.counts[COUNT_FEEDFORWARD] == 5 * n_steps + 1
+    assert work.counts[COUNT_ACTUAL] == run.counters.rhs_calls + final_control
+
+
+@pytest.mark.parametrize("hold_feedback", [False, True])
+def test_plant_reads_no_diagnostics(hold_feedback):
+    """The control vector's diagnostics record (QP status codes, failed wraps) is the controller's report, not an
+    input: the plant's derivative is bitwise the same whatever it holds."""
+    model, motion = load_model("default"), paper_motion()
+    system = build_system(model, motion.knots, motion.coeffs, hold_feedback=hold_feedback)
+    layout = control_layout(model.n_muscles)
+    x = np.concatenate(motion(1.3)[:2]) + START_OFFSET
+    u = controller(1.3, x, (system, new_workspace(system)))
+    scrambled = u.copy()
+    for name, _ in DIAGNOSTICS:
+        scrambled[layout[name]] = np.nan
+    assert np.array_equal(plant(1.3, x, u, (system, new_workspace(system))),
+                          plant(1.3, x, scrambled, (system, new_workspace(system))))

@@ -12,18 +12,24 @@ import pytest
 
 from glenosim import Settings, simulate
 from glenosim.engine import ahead
-from glenosim.engine.controller import feedforward_into
-from glenosim.engine.system import (
-    DESIRED,
-    FEEDFORWARD_RECORD,
-    FORCE_FF,
+from glenosim.engine.ahead import (
     SCHEDULE_CURSOR,
     SCHEDULE_DONE,
     SCHEDULE_FILLED,
     SCHEDULE_PATIENCE,
+    SCHEDULE_TAKEN,
+    Schedule,
+    new_schedule,
+    take_scheduled,
+)
+from glenosim.engine.controller import feedforward_into
+from glenosim.engine.system import (
+    FEEDFORWARD_RECORD,
+    MEMO_TIME,
     build_system,
     move_feedforward,
-    take_scheduled,
+    muscle_vectors_of,
+    new_workspace,
 )
 from glenosim.errors import InputError
 from glenosim.model.load import load_model
@@ -72,45 +78,44 @@ def _system():
 
 
 def _record_at(t):
-    """The feedforward record of time t computed on a fresh system (layout FEEDFORWARD_RECORD)."""
-    sys_ = _system()
-    feedforward_into(t, sys_)
-    out = np.empty(sys_.work.previous_feedforward.shape[0])
-    move_feedforward(sys_.work, out, False, True)
+    """The feedforward record of time t computed on a fresh workspace (layout FEEDFORWARD_RECORD)."""
+    system = _system()
+    work = new_workspace(system)
+    feedforward_into(t, system, work)
+    out = np.empty(work.previous_feedforward.shape[0])
+    move_feedforward(work, out, False, True)
     return out
 
 
 def test_producer_skips_what_the_consumer_has_passed():
-    sys_ = _system()
-    times = np.array([0.1, 0.2, 0.3, 0.4, 0.5])
-    records = np.full((times.size, sys_.work.previous_feedforward.shape[0]), np.nan)
-    state = np.zeros_like(sys_.work.schedule_state)
-    state[SCHEDULE_CURSOR] = 2  # the consumer computed the first two itself
-    ahead.fill_schedule(sys_, times, records, state)
-    assert np.isnan(records[:2]).all()
+    system = _system()
+    schedule = new_schedule(np.array([0.1, 0.2, 0.3, 0.4, 0.5]), system.weights.shape[0], patience=0)
+    schedule.state[SCHEDULE_CURSOR] = 2  # the consumer computed the first two itself
+    ahead.fill_schedule(system, new_workspace(system), schedule)
+    assert np.isnan(schedule.records[:2]).all()
     for k in (2, 3, 4):
-        assert np.array_equal(records[k], _record_at(times[k]), equal_nan=True)  # unused memo entries: NaN
-    assert state[SCHEDULE_FILLED] == times.size and state[SCHEDULE_DONE] == 1
+        assert np.array_equal(schedule.records[k], _record_at(schedule.time[k]))
+    assert schedule.state[SCHEDULE_FILLED] == schedule.time.size and schedule.state[SCHEDULE_DONE] == 1
 
 
 def test_consumer_takes_only_the_next_published_record():
-    sys_ = _system()
-    w = sys_.work
-    n = w.previous_feedforward.shape[0]
+    system = _system()
+    work = new_workspace(system)
+    n = system.weights.shape[0]
     times = np.array([0.7, 0.8])
-    records = np.stack([_record_at(0.7), _record_at(0.8)])
-    state = np.zeros_like(w.schedule_state)
-    scheduled = sys_._replace(work=w._replace(schedule_time=times, schedule=records, schedule_state=state))
-    sw = scheduled.work
-    assert not take_scheduled(sw, 0.8)  # not its turn: nothing moves
+    schedule = Schedule(times, np.stack([_record_at(0.7), _record_at(0.8)]),
+                        new_schedule(times, n, patience=0).state)
+    state = schedule.state
+    assert not take_scheduled(work, schedule, 0.8)  # not its turn: nothing moves
     assert state[SCHEDULE_CURSOR] == 0
     state[SCHEDULE_DONE] = 1  # the producer has stopped before publishing 0.7 (patience 0)
-    assert not take_scheduled(sw, 0.7)
+    assert not take_scheduled(work, schedule, 0.7)
     assert state[SCHEDULE_CURSOR] == 1  # computed by the consumer: the producer must skip it
     state[SCHEDULE_FILLED] = 2
     state[SCHEDULE_PATIENCE] = 0
-    assert take_scheduled(sw, 0.8)
-    assert state[SCHEDULE_CURSOR] == 2
-    assert w.memo[DESIRED, 0] == 0.8
-    assert np.array_equal(w.muscle_vectors[FORCE_FF], records[1, FEEDFORWARD_RECORD:FEEDFORWARD_RECORD + n])
-    assert not take_scheduled(sw, 0.9)  # past the end
+    assert take_scheduled(work, schedule, 0.8)
+    assert state[SCHEDULE_CURSOR] == 2 and state[SCHEDULE_TAKEN] == 1
+    assert work.feedforward_memo[MEMO_TIME] == 0.8
+    force_ff = schedule.records[1, FEEDFORWARD_RECORD:FEEDFORWARD_RECORD + n]
+    assert np.array_equal(muscle_vectors_of(work).force_ff, force_ff)
+    assert not take_scheduled(work, schedule, 0.9)  # past the end

@@ -109,18 +109,19 @@ def evaluation_row(repeats: int) -> dict:
     import numpy as np
 
     from glenosim.engine.ahead import feedforward_loop
-    from glenosim.engine.system import build_system
+    from glenosim.engine.system import build_system, new_workspace
     from glenosim.model.load import load_model
     from glenosim.motion.library import paper_motion
 
     motion = paper_motion()
-    sys_ = build_system(load_model("default"), motion.knots, motion.coeffs, controller="ff")
+    system = build_system(load_model("default"), motion.knots, motion.coeffs, controller="ff")
+    work = new_workspace(system)
     times = np.linspace(0.0, motion.duration, EVALUATION_TIMES)
-    feedforward_loop(sys_, times[:2])  # compile or load the cache
+    feedforward_loop(system, work, times[:2])  # compile or load the cache
     walls = []
     for _ in range(repeats):
         start = time.perf_counter()
-        feedforward_loop(sys_, times)
+        feedforward_loop(system, work, times)
         walls.append((time.perf_counter() - start) / times.size)
     wall = statistics.median(walls)
     return dict(kind="evaluation", controller="ff", step_s=None, repeats=repeats, evaluations=times.size,
@@ -169,16 +170,16 @@ def _batch_one(scaling):
 
     from glenosim.engine.controller import controller
     from glenosim.engine.plant import plant
-    from glenosim.engine.system import build_system
+    from glenosim.engine.system import build_system, new_workspace
     from glenosim.integrate.solve import integrate_fixed
     from glenosim.model.load import load_model
     from glenosim.motion.library import paper_motion
 
     model, motion = load_model("default"), paper_motion()
     weights = 1.0 / (model.pcsa * np.asarray(scaling)) ** 2
-    sys_ = build_system(model, motion.knots, motion.coeffs, weights=weights)
+    system = build_system(model, motion.knots, motion.coeffs, weights=weights)
     x0 = np.concatenate(motion(0.0)[:2])
-    run = integrate_fixed(plant, controller, sys_, x0, (0.0, motion.duration), 0.01)
+    run = integrate_fixed(plant, controller, (system, new_workspace(system)), x0, (0.0, motion.duration), 0.01)
     return float(np.abs(run.x_reached[:3] - motion(motion.duration)[0]).max())
 
 

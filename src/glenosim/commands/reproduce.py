@@ -129,22 +129,23 @@ def open_loop_growth(model, times):
     """
     from glenosim.engine.controller import controller
     from glenosim.engine.plant import plant
-    from glenosim.engine.system import build_system
+    from glenosim.engine.system import build_system, new_workspace
     from glenosim.motion.library import paper_motion
 
     reference = paper_motion()
-    sys = build_system(model, reference.knots, reference.coeffs, controller="ff")
+    system = build_system(model, reference.knots, reference.coeffs, controller="ff")
+    params = (system, new_workspace(system))
     h = 1e-6
     growth = np.empty(len(times))
     for k, t in enumerate(times):
         q, qd, _ = reference(t)
         x = np.concatenate([q, qd])
-        u = controller(t, x, sys)
+        u = controller(t, x, params)
         A = np.empty((6, 6))
         for i in range(6):
             dx = np.zeros(6)
             dx[i] = h
-            A[:, i] = (plant(t, x + dx, u, sys) - plant(t, x - dx, u, sys)) / (2 * h)
+            A[:, i] = (plant(t, x + dx, u, params) - plant(t, x - dx, u, params)) / (2 * h)
         growth[k] = np.linalg.eigvals(A).real.max()
     return growth
 

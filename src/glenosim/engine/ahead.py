@@ -5,36 +5,36 @@ only, and with fixed steps every time a run will ask for is known before it star
 ``t_i + c_s h``.  :func:`feedforward_times` lists them in the order the driver asks for them, leaving out those the
 workspace's memo records will serve, and :func:`fill_schedule` computes them on a second thread (with its own
 workspace) while the driver integrates, publishing each record as it completes it
-(:mod:`glenosim._native.handoff`).  The controller takes the next record when it is that of the time asked for
-(:func:`glenosim.engine.system.take_scheduled`) instead of computing it.  A record is the same function of time on the
+(:mod:`glenosim._native.handoff`).  :class:`FeedforwardAhead` installs :func:`scheduled_plant` and
+:func:`scheduled_controller` for such a chunk: before the plain plant and controller run they look the time up in
+the workspace's records, then take the schedule's next record when it is that of the time asked for
+(:func:`take_scheduled`), and compute it only when it is not there.  A record is the same function of time on the
 same arrays, so a run gives bitwise the results it gives on one thread.
 
 If the producer falls behind for longer than the schedule's patience (another process on the core, say), the
 integrating thread computes that record itself and the producer skips past it: a busy machine costs at most the
 patience per record, never a wrong or a lost result.  Only fixed-step runs that evaluate the feedforward at every
-stage use it (continuous control and ``zoh-feedback``).
+stage use it (continuous control and ``hold="feedback"``).
 """
 
 import os
 from concurrent.futures import ThreadPoolExecutor
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from glenosim._native.borrow import borrowed
-from glenosim._native.handoff import load_acquire, store_release
-from glenosim.engine.controller import feedforward_into
+from glenosim._native.handoff import load_acquire, spin_pause, store_release
+from glenosim.engine.controller import compute_feedforward, control_into, feedforward_into
+from glenosim.engine.plant import derivative_into
 from glenosim.engine.system import (
     COUNT_FEEDFORWARD,
-    COUNT_SCHEDULED,
-    DESIRED,
-    SCHEDULE_CURSOR,
-    SCHEDULE_DONE,
-    SCHEDULE_FILLED,
-    SCHEDULE_PATIENCE,
-    SCHEDULE_STOP,
+    FEEDFORWARD_RECORD,
+    MEMO_TIME,
+    holds_feedforward,
     move_feedforward,
-    work_arrays,
+    new_workspace,
 )
 from glenosim.integrate.stepper import stage_time
 
@@ -43,11 +43,89 @@ PATIENCE = 500
 feedforward evaluations' worth."""
 
 
+class Schedule(NamedTuple):
+    """The feedforward records of one chunk, computed ahead: ``time`` (m,) s in the order they are asked for,
+    ``records`` (m, FEEDFORWARD_RECORD + n) in the layout of :func:`glenosim.engine.system.move_feedforward`, and
+    ``state`` (N_SCHEDULE_STATE,) int64, the hand-off counters (SCHEDULE_*)."""
+
+    time: np.ndarray
+    records: np.ndarray
+    state: np.ndarray
+
+
+SCHEDULE_FILLED, SCHEDULE_CURSOR, SCHEDULE_DONE, SCHEDULE_STOP, SCHEDULE_PATIENCE, SCHEDULE_TAKEN = range(6)
+"""Entries of Schedule.state: records complete below this index (written by the producer); the next record the
+consumer asks for (written by the consumer); the producer has finished; the consumer asks it to stop; how many
+pauses the consumer waits for a record before it computes it itself; records the consumer took."""
+N_SCHEDULE_STATE = SCHEDULE_TAKEN + 1
+
+
+def new_schedule(times, n_muscles: int, patience: int) -> Schedule:
+    """An empty :class:`Schedule` of ``times`` (s)."""
+    state = np.zeros(N_SCHEDULE_STATE, dtype=np.int64)
+    state[SCHEDULE_PATIENCE] = patience
+    return Schedule(times, np.full((times.shape[0], FEEDFORWARD_RECORD + n_muscles), np.nan), state)
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def take_scheduled(work, schedule, t):
+    """Make the schedule's next record the current feedforward of ``work`` if it is that of time t (s), waiting up
+    to the schedule's patience for the producer to publish it; True when taken.  Either way a time asked for in its
+    turn moves the cursor on, so the producer skips what the consumer computes itself."""
+    state = schedule.state
+    k = state[SCHEDULE_CURSOR]
+    if k >= schedule.time.shape[0] or schedule.time[k] != t:
+        return False
+    waited = 0
+    while load_acquire(state, SCHEDULE_FILLED) <= k:
+        if waited >= state[SCHEDULE_PATIENCE] or load_acquire(state, SCHEDULE_DONE) != 0:
+            break
+        spin_pause()
+        waited += 1
+    taken = load_acquire(state, SCHEDULE_FILLED) > k
+    store_release(state, SCHEDULE_CURSOR, k + 1)  # the producer skips entries below the cursor
+    if not taken:
+        return False
+    move_feedforward(work, schedule.records[k], True, False)
+    state[SCHEDULE_TAKEN] += 1
+    return True
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def feedforward_scheduled(t, system, work, schedule):
+    """:func:`glenosim.engine.controller.feedforward_into` with the schedule looked up before computing: the
+    workspace's records, then the schedule's next one, then a computation."""
+    if holds_feedforward(work, t):
+        return
+    move_feedforward(work, work.previous_feedforward, True, True)
+    if not holds_feedforward(work, t) and not take_scheduled(work, schedule, t):
+        compute_feedforward(t, system, work)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def scheduled_plant(t, x, u, params):
+    """The plant with ``params = (system, workspace, schedule)``: the feedforward it needs (``hold="feedback"``)
+    taken from the schedule when there."""
+    system, work, schedule = borrowed(params)  # the caller holds params until we return
+    if system.hold_feedback:
+        feedforward_scheduled(t, system, work, schedule)
+    return derivative_into(t, x, u, system, work)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def scheduled_controller(t, x, params):
+    """The controller with ``params = (system, workspace, schedule)``: its feedforward taken from the schedule when
+    there."""
+    system, work, schedule = borrowed(params)  # the caller holds params until we return
+    feedforward_scheduled(t, system, work, schedule)
+    return control_into(t, x, system, work)
+
+
 @njit(cache=True)
 def feedforward_times(t0, h, n_steps, c, current, previous):
     """Times (s) at which a fixed-step run of ``n_steps`` steps ``h`` from ``t0`` with nodes ``c`` evaluates a
     feedforward it does not hold, in order, given the times of the workspace's current and previous records
-    (NaN: empty).  Every stage of every step asks (continuous control, or the plant under ``zoh-feedback``), as do
+    (NaN: empty).  Every stage of every step asks (continuous control, or the plant under ``hold="feedback"``), as do
     the start and the end; a time found in one of the two records costs nothing and swaps them as in
     :func:`glenosim.engine.controller.feedforward_into`."""
     n_stages = c.shape[0]
@@ -70,10 +148,12 @@ def feedforward_times(t0, h, n_steps, c, current, previous):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def fill_schedule(sys, times, records, state):
-    """Compute the feedforward at ``times`` (s) on ``sys`` (the producer's own workspace) into ``records``,
-    publishing each as complete, skipping those the consumer has passed and stopping when asked to."""
-    sys = borrowed(sys)  # the caller holds sys until we return: no reference counting per record
+def fill_schedule(system, work, schedule):
+    """Compute the feedforward at the schedule's times on ``system`` with ``work`` (the producer's own workspace)
+    into its records, publishing each as complete, skipping those the consumer has passed and stopping when asked
+    to."""
+    system, work, schedule = borrowed((system, work, schedule))  # the caller holds them until we return
+    times, records, state = schedule
     k = 0
     while k < times.shape[0]:
         if load_acquire(state, SCHEDULE_STOP) != 0:
@@ -81,21 +161,21 @@ def fill_schedule(sys, times, records, state):
         k = max(k, load_acquire(state, SCHEDULE_CURSOR))
         if k >= times.shape[0]:
             break
-        feedforward_into(times[k], sys)
-        move_feedforward(sys.work, records[k], False, True)
+        feedforward_into(times[k], system, work)
+        move_feedforward(work, records[k], False, True)
         store_release(state, SCHEDULE_FILLED, k + 1)
         k += 1
     store_release(state, SCHEDULE_DONE, 1)
 
 
 @njit(cache=True, error_model="numpy")
-def feedforward_loop(sys, times):
-    """Evaluate the feedforward at each of ``times`` (s) on ``sys`` in turn, on this thread (a benchmark of one
-    evaluation); returns the sum of the QP status codes."""
-    sys = borrowed(sys)  # the caller holds sys until we return
+def feedforward_loop(system, work, times):
+    """Evaluate the feedforward at each of ``times`` (s) in turn, on this thread (a benchmark of one evaluation);
+    returns the sum of the QP status codes."""
+    system, work = borrowed((system, work))  # the caller holds them until we return
     total = 0
     for k in range(times.shape[0]):
-        total += feedforward_into(times[k], sys)[0]
+        total += feedforward_into(times[k], system, work)[0]
     return total
 
 
@@ -110,40 +190,39 @@ def available_cores() -> int:
 class FeedforwardAhead:
     """A second thread that computes a fixed-step chunk's feedforward while the driver integrates it.
 
-    ``sys``: the run's :class:`~glenosim.engine.system.SystemArrays`; ``c``: the tableau's nodes; ``patience``: see
-    :data:`PATIENCE` (its default).  :meth:`start` returns
-    the system to integrate the chunk with (the same arrays and workspace, with the chunk's schedule attached) and
-    starts the producer; :meth:`finish` stops and joins it and returns the counts of records taken from it.
+    ``system`` and ``work``: the run's :class:`~glenosim.engine.system.SystemArrays` and workspace; ``c``: the
+    tableau's nodes; ``patience``: see :data:`PATIENCE` (its default).  :meth:`start` starts the producer on a chunk
+    and returns the plant, controller and params to integrate it with; :meth:`finish` stops and joins it; ``taken``
+    counts the records the run took from it.
     """
 
-    def __init__(self, sys, c, patience: int | None = None):
-        self._sys = sys
-        self._producer = sys._replace(work=work_arrays(sys.weights.shape[0]))
+    def __init__(self, system, work, c, patience: int | None = None):
+        self._system, self._work = system, work
+        self._producer = new_workspace(system)
         self._c = np.ascontiguousarray(c, dtype=np.float64)
         self._patience = int(PATIENCE if patience is None else patience)
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="glenosim-feedforward")
         self._job = None
-        self._state = None
+        self._schedule = None
+        self.taken = 0
 
     def start(self, t0: float, h: float, n_steps: int):
-        """The system for a chunk of ``n_steps`` steps ``h`` (s) from ``t0`` (s), its feedforward under way."""
-        w = self._sys.work
-        times = feedforward_times(float(t0), float(h), int(n_steps), self._c, w.memo[DESIRED, 0],
-                                  w.previous_feedforward[0])
-        records = np.empty((times.shape[0], w.previous_feedforward.shape[0]))
-        state = np.zeros_like(w.schedule_state)
-        state[SCHEDULE_PATIENCE] = self._patience
-        self._state = state
-        self._job = self._pool.submit(_produce, self._producer, times, records, state)
-        return self._sys._replace(work=w._replace(schedule_time=times, schedule=records, schedule_state=state))
+        """``(plant, controller, params)`` for a chunk of ``n_steps`` steps ``h`` (s) from ``t0`` (s), its
+        feedforward under way."""
+        times = feedforward_times(float(t0), float(h), int(n_steps), self._c, self._work.feedforward_memo[MEMO_TIME],
+                                  self._work.previous_feedforward[MEMO_TIME])
+        self._schedule = new_schedule(times, self._system.weights.shape[0], self._patience)
+        self._job = self._pool.submit(_produce, self._system, self._producer, self._schedule)
+        return scheduled_plant, scheduled_controller, (self._system, self._work, self._schedule)
 
     def finish(self) -> None:
         """Stop the producer (it may be ahead of an integration that stopped early) and wait for it."""
         if self._job is None:
             return
-        self._state[SCHEDULE_STOP] = 1
+        self._schedule.state[SCHEDULE_STOP] = 1
         job, self._job = self._job, None
         job.result()
+        self.taken += int(self._schedule.state[SCHEDULE_TAKEN])
 
     def close(self) -> None:
         self.finish()
@@ -156,15 +235,15 @@ class FeedforwardAhead:
         self.close()
 
 
-def _produce(sys, times, records, state):
+def _produce(system, work, schedule):
     try:
-        fill_schedule(sys, times, records, state)
+        fill_schedule(system, work, schedule)
     finally:
-        state[SCHEDULE_DONE] = 1  # also if it failed: the consumer then computes what is missing itself
+        schedule.state[SCHEDULE_DONE] = 1  # also if it failed: the consumer then computes what is missing itself
 
 
-def evaluation_counts(work) -> dict:
+def evaluation_counts(work, ahead: FeedforwardAhead | None = None) -> dict:
     """Feedforward evaluations of a run so far, and how many of them the second thread computed (which depends
     on how the threads happened to run)."""
-    return dict(feedforward_evaluations=int(work.counts[COUNT_FEEDFORWARD] + work.counts[COUNT_SCHEDULED]),
-                feedforward_ahead=int(work.counts[COUNT_SCHEDULED]))
+    taken = ahead.taken if ahead else 0
+    return dict(feedforward_evaluations=int(work.counts[COUNT_FEEDFORWARD]) + taken, feedforward_ahead=taken)

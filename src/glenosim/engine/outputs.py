@@ -18,7 +18,7 @@ from glenosim.dynamics.joint_reaction import girdle_power
 from glenosim.dynamics.kernels import joint_reaction
 from glenosim.engine.controller import controller, feedforward
 from glenosim.engine.plant import plant
-from glenosim.engine.system import control_layout
+from glenosim.engine.system import control_layout, new_workspace
 from glenosim.integrate.dense import hermite_states, output_times
 
 
@@ -44,9 +44,11 @@ class SampleOutputs(NamedTuple):
     wrap_failures: int
 
 
-def sample_outputs(sys, t, xs, us) -> SampleOutputs:
-    """The physics at each output time ``t`` (s) of the states ``xs`` (k, 6) under the controls ``us``."""
-    n = sys.weights.shape[0]
+def sample_outputs(system, t, xs, us) -> SampleOutputs:
+    """The physics at each output time ``t`` (s) of the states ``xs`` (k, 6) under the controls ``us``, on
+    ``system`` (:class:`glenosim.engine.system.SystemArrays`)."""
+    n = system.weights.shape[0]
+    work = new_workspace(system)
     layout = control_layout(n)
     k = t.shape[0]
     length = np.zeros((k, n))
@@ -58,29 +60,29 @@ def sample_outputs(sys, t, xs, us) -> SampleOutputs:
     reserve_ff = us[:, layout["reserve_ff"]].copy()
     force_fb, reserve_fb = us[:, layout["force_fb"]], us[:, layout["reserve_fb"]]
     for i in range(k):
-        if sys.hold_feedback:  # the feedforward in force at t[i], not the one held with the feedback
-            feedforward(t[i], sys, force_ff[i], reserve_ff[i])
+        if system.hold_feedback:  # the feedforward in force at t[i], not the one held with the feedback
+            feedforward(t[i], system, work, force_ff[i], reserve_ff[i])
         q, qd = xs[i, :3].copy(), xs[i, 3:].copy()
-        terms, fails = state_terms(sys, q, qd)
+        terms, fails = state_terms(system, q, qd)
         wrap_failures += fails
         length[i], body_R[i], body_origin[i] = terms.length, terms.body_R, terms.body_origin
         force = force_ff[i] + force_fb[i]
-        if sys.hold_feedback:
-            force = np.minimum(np.maximum(force, sys.force_min), sys.force_max)
+        if system.hold_feedback:
+            force = np.minimum(np.maximum(force, system.force_min), system.force_max)
         reserve = reserve_ff[i] + reserve_fb[i]
         demanded[i], arms[i] = terms.B @ force + reserve, terms.B
         if np.any(reserve):  # without reserves D = B F with F >= 0 lies in the cone: nothing is unreachable
             unreachable[i] = unreachable_torque(terms.B, demanded[i])
         qdd = solve3(terms.M, demanded[i] - terms.C - terms.G)
-        jf_thorax[i] = joint_reaction(q, qd, qdd, sys.mass, sys.com, sys.gravity, terms.J, terms.bias, force,
+        jf_thorax[i] = joint_reaction(q, qd, qdd, system.mass, system.com, system.gravity, terms.J, terms.bias, force,
                                       np.ascontiguousarray(terms.humerus_pull))
-        power[i] = girdle_power(sys, q, qd, qdd, terms, force, reserve, -jf_thorax[i])
+        power[i] = girdle_power(system, q, qd, qdd, terms, force, reserve, -jf_thorax[i])
         jf_scapula[i] = terms.body_R[2].T @ jf_thorax[i]
     return SampleOutputs(force_ff, force_fb.copy(), reserve_ff + reserve_fb, length, body_R, body_origin, jf_thorax,
                          jf_scapula, power, demanded, arms, unreachable, wrap_failures)
 
 
-def dense_outputs(sys, held: bool, output_step: float, t, xs, us):
+def dense_outputs(system, held: bool, output_step: float, t, xs, us):
     """Outputs every ``output_step`` (s) from a fixed-step run sampled at every step: states by cubic Hermite
     interpolation (:mod:`glenosim.integrate.dense`) with the derivatives under the control in force during each
     step; the control at each output time as the run would report it (the controller there, or the value held
@@ -89,13 +91,14 @@ def dense_outputs(sys, held: bool, output_step: float, t, xs, us):
     last = int(finite[0]) if finite.size else t.size  # interpolate the finite part; keep a failure's last rows
     if last < 2:
         return t, xs, us
-    slope_start = np.array([plant(t[i], xs[i], us[i], sys) for i in range(last - 1)])
-    slope_end = np.array([plant(t[i + 1], xs[i + 1], us[i] if held else us[i + 1], sys) for i in range(last - 1)])
+    params = (system, new_workspace(system))
+    slope_start = np.array([plant(t[i], xs[i], us[i], params) for i in range(last - 1)])
+    slope_end = np.array([plant(t[i + 1], xs[i + 1], us[i] if held else us[i + 1], params) for i in range(last - 1)])
     t_out = output_times(t[0], t[last - 1], output_step)
     x_out, _ = hermite_states(t[:last], xs[:last], slope_start, slope_end, t_out)
     if held:
         u_out = us[np.searchsorted(t[:last], t_out, side="right") - 1]
     else:
-        u_out = np.array([controller(ti, xi, sys) for ti, xi in zip(t_out, x_out)])
+        u_out = np.array([controller(ti, xi, params) for ti, xi in zip(t_out, x_out)])
     return (np.concatenate([t_out, t[last:]]), np.concatenate([x_out, xs[last:]]),
             np.concatenate([u_out, us[last:]]))

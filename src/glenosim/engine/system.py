@@ -1,22 +1,26 @@
-"""The closed-loop shoulder system as compiled arrays: model, hand load, load-sharing settings and motion.
+"""The closed-loop shoulder system as two compiled records: the constant system and the workspace of a run.
 
-``SystemArrays`` bundles everything the compiled plant and controller read; it is prepared once from a Model
-and never changes during a run, except for its scratch ``work`` (:class:`WorkArrays`): scratch arrays that the compiled
-plant and controller overwrite on every call before reading them (so both stay pure functions of their
-arguments, and a stage allocates only the control vector and the derivative it returns).  The scratch is a dozen arrays
-grouped by shape (:class:`WorkArrays`), reached through named rows.  One SystemArrays serves one thread at a time, and
-its workspace belongs to it alone (never share ``work`` between systems).
+:class:`SystemArrays` is everything constant during a run: the model's kinematics and muscle arrays, the arm and
+hand load, the load-sharing settings, the desired motion's spline, the feedback gain and the controller code.
+:class:`Workspace` is what a run writes: the state terms at the desired and at the actual state, the controller's
+intermediate quantities, memo records and counters.  The compiled kernels take the two as separate arguments, as
+MuJoCo's ``mj_fwdPosition(m, d)`` does; the plant and the controller, which the integrators call generically with
+one ``params`` argument, take ``params = (system, workspace)``.  One workspace serves one thread at a time; a second
+thread gets its own (:func:`new_workspace`).
 
-Memo records make the scratch also a cache that never changes a result: the feedforward remembers the last two
-times it was evaluated at, the actual-state terms the state (q, qd).  A call with bitwise the same argument reuses
-what the scratch holds (everything it depends on besides that argument is fixed for the system), any other
-argument recomputes it.  So the plant reuses the state terms the controller just computed at the same stage, and
-the feedforward at the end of one fixed step is reused at the start of the next (two records because a tableau's
-c = 1 stage need not be its last: RKF45 ends at c = 1/2); plant and controller stay pure.
+The workspace's arrays are overwritten on every call before they are read, so plant and controller stay pure
+functions of their arguments, and a stage allocates only the control vector and the derivative it returns.  Its
+memo records also make it a cache that never changes a result: the feedforward remembers the last two times it
+was evaluated at, the actual-state terms the state (q, qd).  A call with bitwise the same argument reuses what the
+workspace holds (everything it depends on besides that argument is constant), any other argument recomputes it.
+So the plant reuses the state terms the controller just computed at the same stage, and the feedforward at the end
+of one fixed step is reused at the start of the next (two records because a tableau's c = 1 stage need not be its
+last: RKF45 ends at c = 1/2).
 
-State ``x = (q, qd)`` (rad, rad/s; coordinates flexion, abduction, external_rotation).  Control ``u`` (see
-:data:`CONTROL_TAIL`) holds the muscle forces of the feedforward and feedback parts (N), their reserve torques (N m,
-generalized) and bookkeeping flags.
+State ``x = (q, qd)`` (rad, rad/s; coordinates flexion, abduction, external_rotation).  Control ``u``
+(:func:`control_layout`): the muscle forces of the feedforward and feedback parts (N) and their reserve torques
+(N m, generalized), which the plant reads, followed by the step's diagnostics record (:data:`DIAGNOSTICS`), which it
+does not.
 """
 
 from typing import NamedTuple
@@ -24,7 +28,6 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from glenosim._native.handoff import load_acquire, spin_pause, store_release
 from glenosim.control.qp import DEFAULT_STABILITY_WEIGHT, stable_work_shape
 from glenosim.control.stability import N_FACETS, facet_normals, glenoid_frame
 from glenosim.dynamics.forward import StateBuffers, state_terms_into
@@ -37,95 +40,8 @@ CONTROLLER_FF, CONTROLLER_FF_FB, CONTROLLER_FF_FB_SINGLE_QP = 0, 1, 2
 CONTROLLER_CODES = {"ff": CONTROLLER_FF, "ff+fb": CONTROLLER_FF_FB, "ff+fb-single": CONTROLLER_FF_FB_SINGLE_QP}
 
 
-class WorkArrays(NamedTuple):
-    """Scratch arrays of the plant and controller for n muscles (contents meaningless between calls).
-
-    Grouped by shape, with the state terms of the desired (index :data:`DESIRED`) and the actual state
-    (:data:`ACTUAL`) stacked along the first axis; rows of ``vectors`` and ``muscle_vectors`` are named by the
-    constants below.  Few arrays keep calls cheap where the system is passed with its owners (numba updates the
-    reference count of every array inside a tuple that a function passes on to a call, about 16 ns each; the
-    drivers pass borrowed views, see :mod:`glenosim._native.borrow`).
-    """
-
-    body_R: np.ndarray  # (2, 4, 3, 3) body-to-thorax rotations
-    body_origin: np.ndarray  # (2, 4, 3) body origins, m
-    girdle_rate: np.ndarray  # (2, 4, 2, 3) bone velocities per unit elevation rate
-    J: np.ndarray  # (2, 3, 3) GH centre Jacobian, m/rad
-    M: np.ndarray  # (2, 3, 3) mass matrix, kg m^2
-    state_vectors: np.ndarray  # (2, 4, 3): bias (m/s^2), C, G (N m), dtheta/dq, see STATE_* rows
-    length: np.ndarray  # (2, n) path lengths, m
-    girdle_arm: np.ndarray  # (2, n) the girdle's share of -dL/dtheta, m/rad
-    muscle_points: np.ndarray  # (2, 4, n, 3): arm (m), point (m), direction, humerus pull, see STATE_* rows
-    B: np.ndarray  # (2, 3, n) generalized muscle matrix, m
-    status: np.ndarray  # (2, n) int64 wrap status codes
-    vectors: np.ndarray  # (N_VECTORS, 3) named 3-vectors, see the row constants
-    muscle_vectors: np.ndarray  # (N_MUSCLE_VECTORS, n) named n-vectors, N, see the row constants
-    memo: np.ndarray  # (2, MEMO_SIZE) memo records of the desired and the actual state, NaN when empty
-    previous_feedforward: np.ndarray  # (FEEDFORWARD_RECORD + n,) the feedforward before the current one
-    counts: np.ndarray  # (N_COUNTS,) int64: evaluations so far, see the COUNT_* entries
-    schedule_time: np.ndarray  # (m,) feedforward times computed ahead by a second thread (control.ahead)
-    schedule: np.ndarray  # (m, FEEDFORWARD_RECORD + n) their feedforward records
-    schedule_state: np.ndarray  # (N_SCHEDULE_STATE,) int64 hand-off counters, see SCHEDULE_*
-    stability_rows: np.ndarray  # (N_FACETS, 3) the stability condition's facet normals, thorax frame
-    stability_vectors: np.ndarray  # (1, N_FACETS): its row multipliers, see STABILITY_*
-    stability_scratch: np.ndarray  # the stability QP's scratch, glenosim.control.qp.stable_work_shape
-
-
-DESIRED, ACTUAL = 0, 1  # first index of the state-term arrays: along the desired motion (feedforward), at x
-STATE_BIAS, STATE_C, STATE_G, STATE_GRADIENT = 0, 1, 2, 3  # rows of state_vectors
-STATE_ARM, STATE_POINT, STATE_DIRECTION, STATE_PULL = 0, 1, 2, 3  # rows of muscle_points
-# rows of vectors: desired q, qd, qdd (rad, rad/s, rad/s^2); actual q, qd; feedback acceleration v (rad/s^2);
-# QP demand and net generalized force (N m); feedforward and feedback reserves (N m); QP multipliers; the
-# muscle-free part of the joint force m (g - a_c) (N, thorax frame)
-Q_D, QD_D, QDD_D, Q, QD, V, DEMAND, TAU, RESERVE_FF, RESERVE_FB, LAM, ARM_FORCE = range(12)
-N_VECTORS = ARM_FORCE + 1
-STABILITY_NU = 0  # rows of stability_vectors
-FORCE_FF, FORCE_FB, FORCE, LO, HI = range(5)  # rows of muscle_vectors: forces and QP bounds, N
-N_MUSCLE_VECTORS = HI + 1
-MEMO_SIZE = 8
-"""Memo record layout: the key (desired: t; actual: q then qd) from entry 0, then the remembered outcome."""
-MEMO_FF_QP_STATUS, MEMO_FF_WRAP_FAILURES = 1, 2  # desired record: after the time
-MEMO_WRAP_FAILURES = 6  # actual record: after q and qd
-FEEDFORWARD_ROWS = (Q_D, QD_D, QDD_D, RESERVE_FF)
-FEEDFORWARD_RECORD = MEMO_SIZE + 3 * len(FEEDFORWARD_ROWS)
-"""A feedforward record: the desired memo record, then the rows FEEDFORWARD_ROWS, then FORCE_FF (n)."""
-COUNT_FEEDFORWARD, COUNT_ACTUAL, COUNT_SCHEDULED = range(3)
-"""Entries of WorkArrays.counts: feedforward records computed with this workspace, actual-state terms computed,
-feedforward records taken from a schedule."""
-N_COUNTS = COUNT_SCHEDULED + 1
-SCHEDULE_FILLED, SCHEDULE_CURSOR, SCHEDULE_DONE, SCHEDULE_STOP, SCHEDULE_PATIENCE = range(5)
-"""Entries of WorkArrays.schedule_state: records complete below this index (written by the producer); the next
-record the consumer asks for (written by the consumer); the producer has finished; the consumer asks it to stop;
-how many pauses the consumer waits for a record before it computes it itself (see glenosim.engine.ahead)."""
-N_SCHEDULE_STATE = SCHEDULE_PATIENCE + 1
-
-
-def work_arrays(n_muscles: int) -> WorkArrays:
-    """Fresh :class:`WorkArrays` for ``n_muscles``, the memo records empty (NaN)."""
-    n = n_muscles
-    return WorkArrays(np.zeros((2, 4, 3, 3)), np.zeros((2, 4, 3)), np.zeros((2, 4, 2, 3)), np.zeros((2, 3, 3)),
-                      np.zeros((2, 3, 3)), np.zeros((2, 4, 3)), np.zeros((2, n)), np.zeros((2, n)),
-                      np.zeros((2, 4, n, 3)), np.zeros((2, 3, n)),
-                      np.zeros((2, n), dtype=np.int64), np.zeros((N_VECTORS, 3)), np.zeros((N_MUSCLE_VECTORS, n)),
-                      np.full((2, MEMO_SIZE), np.nan), np.full(FEEDFORWARD_RECORD + n, np.nan),
-                      np.zeros(N_COUNTS, dtype=np.int64), np.zeros(0), np.zeros((0, FEEDFORWARD_RECORD + n)),
-                      np.zeros(N_SCHEDULE_STATE, dtype=np.int64), np.zeros((N_FACETS, 3)), np.zeros((1, N_FACETS)),
-                      np.zeros(stable_work_shape(n, N_FACETS)))
-
-
-@njit(cache=True, error_model="numpy", forceinline=True)
-def state_buffers_of(work, k):
-    """:class:`~glenosim.dynamics.forward.StateBuffers` of state ``k`` (:data:`DESIRED` or :data:`ACTUAL`) as views of
-    ``work`` (first-axis indexing: C-contiguous, nothing allocated)."""
-    sv, mp = work.state_vectors[k], work.muscle_points[k]
-    return StateBuffers(work.body_R[k], work.body_origin[k], work.girdle_rate[k], work.J[k], sv[STATE_BIAS],
-                        sv[STATE_GRADIENT], work.length[k], mp[STATE_ARM], mp[STATE_PULL], work.girdle_arm[k],
-                        mp[STATE_POINT], mp[STATE_DIRECTION], work.status[k], work.B[k], work.M[k], sv[STATE_C],
-                        sv[STATE_G])
-
-
 class SystemArrays(NamedTuple):
-    """Compiled description of one simulation set-up (SI units; frames as in the model)."""
+    """Compiled description of one simulation set-up, constant during a run (SI units; frames as in the model)."""
 
     kin: KinematicsArrays
     muscles: MuscleArrays
@@ -146,17 +62,144 @@ class SystemArrays(NamedTuple):
     stability_normals: np.ndarray  # (p, 3) inward facet normals of the glenoid cone, scapula frame; p = 0: off
     stability_slack_coefficients: np.ndarray  # (p,) facet normals . centre line (the slack's coefficients)
     stability_weight: float  # cost weight of the stability slack, 1/N^2
-    work: WorkArrays  # scratch, see the module docstring
 
 
-CONTROL_TAIL = (("reserve_ff", 3), ("reserve_fb", 3), ("qp_status_ff", 1), ("qp_status_fb", 1),
-                ("wrap_failures", 1))
-"""The control vector u: the feedforward and feedback muscle forces (n each, N), then these fields at offsets
-from 2 n: reserve torques (N m, generalized) and the diagnostics of the step (QP status codes, failed wraps),
-which the plant does not read."""
-U_RESERVE_FF, U_RESERVE_FB, U_QP_STATUS_FF, U_QP_STATUS_FB, U_WRAP_FAILURES = 0, 3, 6, 7, 8
-"""Offsets of :data:`CONTROL_TAIL`'s fields from 2 n (for the compiled code)."""
-CONTROL_TAIL_SIZE = 9
+class Vectors(NamedTuple):
+    """The 3-vectors the controller and the plant work with (views of ``Workspace.vectors``)."""
+
+    q_d: np.ndarray  # desired coordinates, rad
+    qd_d: np.ndarray  # desired rates, rad/s
+    qdd_d: np.ndarray  # desired accelerations, rad/s^2
+    v: np.ndarray  # feedback-linearized acceleration, rad/s^2
+    demand: np.ndarray  # generalized force a QP (or the plant) is to produce, N m
+    reserve: np.ndarray  # the plant's net reserve torque, N m
+    reserve_ff: np.ndarray  # feedforward reserve torques, N m
+    reserve_fb: np.ndarray  # feedback reserve torques, N m
+    multipliers: np.ndarray  # the QP's multipliers of its equality rows
+    arm_force: np.ndarray  # muscle-free part of the joint force m (g - a_c), N, thorax frame
+
+
+class MuscleVectors(NamedTuple):
+    """The per-muscle vectors (n,) of the controller and the plant, N (views of ``Workspace.muscle_vectors``)."""
+
+    force_ff: np.ndarray  # feedforward muscle forces
+    force_fb: np.ndarray  # feedback muscle forces
+    force: np.ndarray  # total muscle forces in the plant
+    force_lower: np.ndarray  # the feedback QP's lower bounds
+    force_upper: np.ndarray  # its upper bounds
+
+
+class Workspace(NamedTuple):
+    """What the plant and controller of one run write, for n muscles (SI units, thorax frame unless named).
+
+    Contents are meaningless between calls except the memo records and counters.  Code reads it by name through
+    :func:`desired_terms`, :func:`actual_terms`, :func:`vectors_of` and :func:`muscle_vectors_of`, which return
+    named views.  The storage behind them is stacked (the two states' terms along a first axis, the 3-vectors and
+    the muscle vectors in one array each) because the integrators call the plant and the controller through
+    function pointers, and such a call costs about 2.4 ns for every array inside its arguments (measured on this
+    project's machine: 52 ns with 20 arrays, 225 ns with 90): with 56 separate arrays instead of these 27, FF+FB at
+    0.01 s took 9 % longer than before the workspace was split from the system, with them 4 %.
+
+    The feedforward's own quantities (q_d, qd_d, qdd_d, r_ff, F_ff and the memo record ``feedforward_memo``) are
+    also stored as one flat record (:data:`FEEDFORWARD_FIELDS`, :func:`move_feedforward`) for the previous
+    feedforward and for a schedule computed ahead.
+    """
+
+    terms: StateBuffers  # state terms, each field stacked (2, ...): [DESIRED] along the desired motion, [ACTUAL] at x
+    vectors: np.ndarray  # (N_VECTORS, 3) storage of Vectors
+    muscle_vectors: np.ndarray  # (N_MUSCLE_VECTORS, n) storage of MuscleVectors
+    stability_rows: np.ndarray  # (N_FACETS, 3) the stability condition's facet normals, thorax frame
+    stability_multipliers: np.ndarray  # (N_FACETS,) their multipliers
+    stability_scratch: np.ndarray  # the stability QP's scratch, glenosim.control.qp.stable_work_shape
+    feedforward_memo: np.ndarray  # (3,) time (s, NaN: empty), QP status and failed wraps of the current feedforward
+    actual_memo: np.ndarray  # (7,) q (rad), qd (rad/s; q[0] NaN: empty) and failed wraps of the actual terms
+    previous_feedforward: np.ndarray  # (FEEDFORWARD_RECORD + n,) the feedforward before the current one
+    counts: np.ndarray  # (N_COUNTS,) int64: evaluations so far, see COUNT_*
+
+
+DESIRED, ACTUAL = 0, 1
+"""Index of the desired and the actual state in Workspace.terms."""
+N_VECTORS = len(Vectors._fields)
+N_MUSCLE_VECTORS = len(MuscleVectors._fields)
+MEMO_TIME, MEMO_QP_STATUS, MEMO_WRAP_FAILURES = range(3)
+"""Entries of Workspace.feedforward_memo."""
+ACTUAL_MEMO_WRAP_FAILURES = 6
+"""Entry of Workspace.actual_memo after q and qd."""
+FEEDFORWARD_FIELDS = (("feedforward_memo", 3), ("q_d", 3), ("qd_d", 3), ("qdd_d", 3), ("reserve_ff", 3))
+"""A flat feedforward record: these fields in order, then force_ff (n)."""
+FEEDFORWARD_RECORD = sum(size for _, size in FEEDFORWARD_FIELDS)
+COUNT_FEEDFORWARD, COUNT_ACTUAL = range(2)
+"""Entries of Workspace.counts: feedforward records computed with this workspace, actual-state terms computed."""
+N_COUNTS = COUNT_ACTUAL + 1
+
+
+def new_workspace(system: SystemArrays) -> Workspace:
+    """A fresh :class:`Workspace` for ``system``, its memo records empty (NaN)."""
+    n = system.weights.shape[0]
+    terms = StateBuffers(np.zeros((2, 4, 3, 3)), np.zeros((2, 4, 3)), np.zeros((2, 4, 2, 3)), np.zeros((2, 3, 3)),
+                         np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, n)), np.zeros((2, n, 3)),
+                         np.zeros((2, n, 3)), np.zeros((2, n)), np.zeros((2, n, 3)), np.zeros((2, n, 3)),
+                         np.zeros((2, n), dtype=np.int64), np.zeros((2, 3, n)), np.zeros((2, 3, 3)), np.zeros((2, 3)),
+                         np.zeros((2, 3)))
+    return Workspace(terms, np.zeros((N_VECTORS, 3)), np.zeros((N_MUSCLE_VECTORS, n)), np.zeros((N_FACETS, 3)),
+                     np.zeros(N_FACETS), np.zeros(stable_work_shape(n, N_FACETS)), np.full(3, np.nan),
+                     np.full(7, np.nan), np.full(FEEDFORWARD_RECORD + n, np.nan), np.zeros(N_COUNTS, dtype=np.int64))
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _terms_at(work, k):
+    s = work.terms
+    return StateBuffers(s.body_R[k], s.body_origin[k], s.girdle_rate[k], s.J[k], s.bias[k], s.elevation_gradient[k],
+                        s.length[k], s.arm[k], s.humerus_pull[k], s.girdle_arm[k], s.point[k], s.direction[k],
+                        s.status[k], s.B[k], s.M[k], s.C[k], s.G[k])
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def desired_terms(work):
+    """The state terms along the desired motion (:class:`~glenosim.dynamics.forward.StateBuffers` views)."""
+    return _terms_at(work, DESIRED)
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def actual_terms(work):
+    """The state terms at the actual state (:class:`~glenosim.dynamics.forward.StateBuffers` views)."""
+    return _terms_at(work, ACTUAL)
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def vectors_of(work):
+    """The workspace's 3-vectors by name (:class:`Vectors` views)."""
+    r = work.vectors
+    return Vectors(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9])
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def muscle_vectors_of(work):
+    """The workspace's muscle vectors by name (:class:`MuscleVectors` views)."""
+    r = work.muscle_vectors
+    return MuscleVectors(r[0], r[1], r[2], r[3], r[4])
+
+
+CONTROL_TAIL = (("reserve_ff", 3), ("reserve_fb", 3))
+"""The control vector u: the feedforward and feedback muscle forces (n each, N), then these fields (reserve
+torques, N m, generalized), then the :data:`DIAGNOSTICS` record."""
+DIAGNOSTICS = (("qp_status_ff", 1), ("qp_status_fb", 1), ("wrap_failures", 1))
+"""The diagnostics record at the end of u: the QP status codes of the step and its failed muscle wraps, which the
+plant does not read."""
+
+
+def _offsets(fields, start=0):
+    offsets = []
+    for _, size in fields:
+        offsets.append(start)
+        start += size
+    return (*offsets, start)
+
+
+U_RESERVE_FF, U_RESERVE_FB, U_DIAGNOSTICS = _offsets(CONTROL_TAIL)
+"""Offsets of :data:`CONTROL_TAIL`'s fields and of the diagnostics record from 2 n (for the compiled code)."""
+D_QP_STATUS_FF, D_QP_STATUS_FB, D_WRAP_FAILURES, CONTROL_TAIL_SIZE = _offsets(DIAGNOSTICS, U_DIAGNOSTICS)
+"""Offsets of the :data:`DIAGNOSTICS` fields from 2 n, and the size of everything after the forces."""
 
 
 @njit(cache=True, inline="always")
@@ -166,11 +209,11 @@ def control_size(n_muscles):
 
 
 def control_layout(n_muscles: int) -> dict[str, slice]:
-    """Named slices of the control vector (:data:`CONTROL_TAIL`)."""
+    """Named slices of the control vector (:data:`CONTROL_TAIL`, then :data:`DIAGNOSTICS`)."""
     n = n_muscles
     layout = {"force_ff": slice(0, n), "force_fb": slice(n, 2 * n)}
     start = 2 * n
-    for name, size in CONTROL_TAIL:
+    for name, size in CONTROL_TAIL + DIAGNOSTICS:
         layout[name] = slice(start, start + size)
         start += size
     return layout
@@ -211,14 +254,13 @@ def build_system(model: Model, motion_knots, motion_coeffs, *, controller: str =
         stability_normals=normals,
         stability_slack_coefficients=np.ascontiguousarray(normals @ frame[0]),
         stability_weight=float(stability_weight),
-        work=work_arrays(n),
     )
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
 def holds_actual_state(work, q, qd):
-    """True when the :data:`ACTUAL` state terms of ``work`` are those of the state (q rad, qd rad/s)."""
-    memo = work.memo[ACTUAL]
+    """True when the actual state terms of ``work`` are those of the state (q rad, qd rad/s)."""
+    memo = work.actual_memo
     held = True
     for i in range(3):
         held = held and memo[i] == q[i] and memo[3 + i] == qd[i]
@@ -228,71 +270,47 @@ def holds_actual_state(work, q, qd):
 @njit(cache=True, error_model="numpy", forceinline=True)
 def holds_feedforward(work, t):
     """True when the feedforward in ``work`` is that of time t (s)."""
-    return work.memo[DESIRED, 0] == t
+    return work.feedforward_memo[MEMO_TIME] == t
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _move(values, record, k, take, give):
+    """Move ``values`` and ``record[k:]`` as :func:`move_feedforward` does; returns the record index after them."""
+    for i in range(values.shape[0]):
+        values[i], record[k + i] = (record[k + i] if take else values[i]), (values[i] if give else record[k + i])
+    return k + values.shape[0]
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
 def move_feedforward(work, record, take, give):
-    """Move the current feedforward record of ``work`` (its desired memo record, rows :data:`FEEDFORWARD_ROWS`
-    and :data:`FORCE_FF`) and ``record`` (layout :data:`FEEDFORWARD_RECORD`): ``take`` copies ``record`` into the
-    current one, ``give`` the current one into ``record``, both exchange them."""
-    memo = work.memo[DESIRED]
-    for i in range(MEMO_SIZE):
-        memo[i], record[i] = (record[i] if take else memo[i]), (memo[i] if give else record[i])
-    k = MEMO_SIZE
-    for row in FEEDFORWARD_ROWS:
-        v = work.vectors[row]
-        for i in range(3):
-            v[i], record[k] = (record[k] if take else v[i]), (v[i] if give else record[k])
-            k += 1
-    force = work.muscle_vectors[FORCE_FF]
-    for j in range(force.shape[0]):
-        force[j], record[k + j] = (record[k + j] if take else force[j]), (force[j] if give else record[k + j])
+    """Move the current feedforward of ``work`` (the fields :data:`FEEDFORWARD_FIELDS`, then ``force_ff``) and
+    ``record`` (the same flat layout): ``take`` copies ``record`` into the current one, ``give`` the current one into
+    ``record``, both exchange them."""
+    vec = vectors_of(work)
+    k = _move(work.feedforward_memo, record, 0, take, give)
+    for values in (vec.q_d, vec.qd_d, vec.qdd_d, vec.reserve_ff, muscle_vectors_of(work).force_ff):
+        k = _move(values, record, k, take, give)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def take_scheduled(work, t):
-    """Make the schedule's next record the current feedforward if it is that of time t (s), waiting up to the
-    schedule's patience for the producer to publish it; True when taken.  Either way a time asked for in its
-    turn moves the cursor on, so the producer skips what the consumer computes itself."""
-    state = work.schedule_state
-    k = state[SCHEDULE_CURSOR]
-    if k >= work.schedule_time.shape[0] or work.schedule_time[k] != t:
-        return False
-    waited = 0
-    while load_acquire(state, SCHEDULE_FILLED) <= k:
-        if waited >= state[SCHEDULE_PATIENCE] or load_acquire(state, SCHEDULE_DONE) != 0:
-            break
-        spin_pause()
-        waited += 1
-    taken = load_acquire(state, SCHEDULE_FILLED) > k
-    store_release(state, SCHEDULE_CURSOR, k + 1)  # the producer skips entries below the cursor
-    if not taken:
-        return False
-    move_feedforward(work, work.schedule[k], True, False)
-    work.counts[COUNT_SCHEDULED] += 1
-    return True
+def actual_terms_into(system, work, q, qd):
+    """Fill the actual state terms of ``work`` at the state (q rad, qd rad/s) unless they already are those of that
+    state (its memo record); returns the number of failed muscle wraps.  No allocation."""
+    if holds_actual_state(work, q, qd):
+        return int(work.actual_memo[ACTUAL_MEMO_WRAP_FAILURES])
+    return compute_actual_terms(system, work, q, qd)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def actual_terms_into(sys, q, qd):
-    """Fill the :data:`ACTUAL` state terms of ``sys.work`` at the state (q rad, qd rad/s) unless they already
-    hold that state (its memo record); returns the number of failed muscle wraps.  No allocation."""
-    if holds_actual_state(sys.work, q, qd):
-        return int(sys.work.memo[ACTUAL, MEMO_WRAP_FAILURES])
-    return compute_actual_terms(sys, q, qd)
-
-
-@njit(cache=True, error_model="numpy", forceinline=True)
-def compute_actual_terms(sys, q, qd):
-    """Fill the :data:`ACTUAL` state terms of ``sys.work`` and its memo record at (q rad, qd rad/s), without
-    checking the record first (:func:`actual_terms_into` does); returns the number of failed muscle wraps."""
-    memo = sys.work.memo[ACTUAL]
+def compute_actual_terms(system, work, q, qd):
+    """Fill the actual state terms of ``work`` and its memo record at (q rad, qd rad/s), without checking the record
+    first (:func:`actual_terms_into` does); returns the number of failed muscle wraps."""
+    memo = work.actual_memo
     memo[0] = np.nan  # empty until the terms are complete
-    failures = state_terms_into(sys, q, qd, state_buffers_of(sys.work, ACTUAL))
-    sys.work.counts[COUNT_ACTUAL] += 1
+    failures = state_terms_into(system, q, qd, actual_terms(work))
+    work.counts[COUNT_ACTUAL] += 1
     for i in range(3):
         memo[i] = q[i]
         memo[3 + i] = qd[i]
-    memo[MEMO_WRAP_FAILURES] = failures
+    memo[ACTUAL_MEMO_WRAP_FAILURES] = failures
     return failures

@@ -35,13 +35,13 @@ def stability_of(model, settings: Settings) -> str:
     return "off" if settings.feedback == "lqr" else model.glenoid.stability
 
 
-def assemble(model, reference, sys, settings, t, xs, us, status, message, counters, *,
+def assemble(model, reference, system, settings, t, xs, us, status, message, counters, *,
              motion_sha256=None, motion_name=PAPER_MOTION) -> Result:
     """Post-process the sampled run into a Result: desired motion, lengths, body poses, joint reaction, girdle
     power, glenoid stability, reachability, flags."""
     layout = control_layout(model.n_muscles)
     k = t.shape[0]
-    out = sample_outputs(sys, t, xs, us)
+    out = sample_outputs(system, t, xs, us)
     desired = [reference(ti) for ti in t]
     q_d = np.array([d[0] for d in desired]).reshape(k, 3)
     qd_d = np.array([d[1] for d in desired]).reshape(k, 3)
@@ -56,10 +56,10 @@ def assemble(model, reference, sys, settings, t, xs, us, status, message, counte
     slack_used = (us[:, last_qp].astype(np.int64) & QP_UNSTABLE) != 0
     strength = np.zeros(k)
     for i in np.flatnonzero(strength_limited(reserve, unreachable)):
-        strength[i] = strength_factor(out.arms[i], out.demanded[i], sys.force_max)
+        strength[i] = strength_factor(out.arms[i], out.demanded[i], system.force_max)
     qp_bad = (us[:, layout["qp_status_ff"]] != QP_OK) | (us[:, layout["qp_status_fb"]] != QP_OK)
     reserve_samples = int(np.sum(np.abs(reserve).max(axis=1) > RESERVE_THRESHOLD_NM)) if k else 0
-    qp_in_plant = counters["rhs_calls"] if sys.hold_feedback else 0  # the per-stage feedforward
+    qp_in_plant = counters["rhs_calls"] if system.hold_feedback else 0  # the per-stage feedforward
     jumps = find_path_jumps(PathGeometry(model), t, xs[:, :3], out.length)
     counters.update(stability_slack_samples=int(slack_used.sum()))
     counters.update(qp_calls=counters["controller_calls"] * (1 if settings.controller == "ff" else 2) + qp_in_plant,
@@ -116,7 +116,8 @@ def assemble(model, reference, sys, settings, t, xs, us, status, message, counte
         stability_slack_used=slack_used.astype(float), reserve_threshold_Nm=RESERVE_THRESHOLD_NM,
         flags=tuple(word for word, _ in flags), body_weight_N=model.body_mass * float(np.linalg.norm(model.gravity)),
         status=status, message=message, counters=counters, settings=settings_dict, provenance=provenance,
-        girdle_power=out.girdle_power, body_R=out.body_R, body_origin=out.body_origin, muscle_force_max=sys.force_max,
+        girdle_power=out.girdle_power, body_R=out.body_R, body_origin=out.body_origin,
+        muscle_force_max=system.force_max,
         path_jumps=tuple(jump.as_dict() for jump in jumps),
         unreachable_torque=unreachable, strength_factor=strength,
     )

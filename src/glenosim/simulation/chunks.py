@@ -62,21 +62,23 @@ def output_step_of(settings: Settings) -> float:
     return settings.step * max(1, round(settings.output_step / settings.step))
 
 
-def integrate_in_chunks(sys, reference, settings: Settings, duration: float, stop, *, progress: bool) -> Chunks:
-    """Integrate ``sys`` along ``reference`` from its start to ``duration`` (s) in chunks; ``stop`` is the
-    :func:`glenosim.interrupts.stop_requests` of the run (a request ends it after the current chunk)."""
+def integrate_in_chunks(system, work, reference, settings: Settings, duration: float, stop, *,
+                        progress: bool) -> Chunks:
+    """Integrate ``system`` with the workspace ``work`` along ``reference`` from its start to ``duration`` (s) in
+    chunks; ``stop`` is the :func:`glenosim.interrupts.stop_requests` of the run (a request ends it after the
+    current chunk)."""
     tableau = INTEGRATORS[settings.integrator]
     output_step = output_step_of(settings)
     lqr = settings.feedback == "lqr"
     gains = None
     if lqr:
-        gains = sampled.design_gains(sys, reference, settings.sample_period, duration)
+        gains = sampled.design_gains(system, work, reference, settings.sample_period, duration)
         edges = np.append(np.arange(0.0, duration - 1e-12, settings.sample_period), duration)
     else:
         edges = _chunk_edges(duration, output_step, settings.sample_period, settings.step)
     q0, qd0, _ = reference(0.0)
     x = np.concatenate([q0, qd0])
-    ahead = FeedforwardAhead(sys, tableau.arrays()[3]) if settings.feedforward_ahead() else None
+    ahead = FeedforwardAhead(system, work, tableau.arrays()[3]) if settings.feedforward_ahead() else None
     times, states, controls = [], [], []
     counters = dict(steps=0, rejected_steps=0, rhs_calls=0, controller_calls=0)
     status, message = "ok", "finished"
@@ -94,7 +96,7 @@ def integrate_in_chunks(sys, reference, settings: Settings, duration: float, sto
                           sample_period=settings.sample_period, state_limit=STATE_LIMIT,
                           state_names=list(STATE_NAMES), tableau=tableau)
             try:
-                run = _integrate_chunk(sys, reference, settings, k, t0, t1, x, common, gains, ahead)
+                run = _integrate_chunk(system, work, reference, settings, k, t0, t1, x, common, gains, ahead)
             except NUMERICAL_ERRORS as exc:
                 status = "numerical_error"
                 message = (f"a kernel failed on non-finite values between t = {t0:.9g} and {t1:.9g} s "
@@ -132,27 +134,29 @@ def integrate_in_chunks(sys, reference, settings: Settings, duration: float, sto
     # the first chunk compiles the drivers on a first run: their time is the compile time, not the run's
     wall = max(0.0, wallclock.perf_counter() - start - (COMPILES.seconds - loop_compile_start))
     cpu = max(0.0, wallclock.process_time() - cpu_start - (COMPILES.cpu_seconds - loop_compile_cpu_start))
-    counters.update(evaluation_counts(sys.work), cpu_time_s=cpu, wall_time_s=wall)
+    counters.update(evaluation_counts(work, ahead), cpu_time_s=cpu, wall_time_s=wall)
     t = np.concatenate(times) if times else np.zeros(0)
     xs = np.concatenate(states) if states else np.zeros((0, 6))
-    us = np.concatenate(controls) if controls else np.zeros((0, control_size(sys.weights.shape[0])))
+    us = np.concatenate(controls) if controls else np.zeros((0, control_size(system.weights.shape[0])))
     return Chunks(t, xs, us, status, message, counters, status == "ok")
 
 
-def _integrate_chunk(sys, reference, settings, k, t0, t1, x, common, gains, ahead):
+def _integrate_chunk(system, work, reference, settings, k, t0, t1, x, common, gains, ahead):
     """Chunk ``k`` from ``t0`` to ``t1`` (s) from the state ``x``: with LQR ``gains`` its held control computed
     at the sample instant t0; with fixed steps the feedforward computed ahead when ``ahead``; else adaptive."""
     if gains is not None:
-        held = sampled.sample_control(sys, reference, gains, k, t0, x)
-        return integrate_fixed(sampled.held_plant, sampled.held_controller, (sys, held), x, (t0, t1), settings.step,
-                               **(common | {"sample_period": None}))
+        held = sampled.sample_control(system, work, reference, gains, k, t0, x)
+        return integrate_fixed(sampled.held_plant, sampled.held_controller, ((system, work), held), x, (t0, t1),
+                               settings.step, **(common | {"sample_period": None}))
     if settings.step is None:
-        return integrate_adaptive(plant, controller, sys, x, (t0, t1), rtol=settings.rtol,
+        return integrate_adaptive(plant, controller, (system, work), x, (t0, t1), rtol=settings.rtol,
                                   atol=settings.atol if settings.atol is not None else settings.rtol,
                                   max_steps=MAX_ADAPTIVE_STEPS_PER_CHUNK, **common)
-    run_sys = ahead.start(t0, settings.step, round((t1 - t0) / settings.step)) if ahead else sys
+    kernels = (plant, controller, (system, work))
+    if ahead:
+        kernels = ahead.start(t0, settings.step, round((t1 - t0) / settings.step))
     try:
-        return integrate_fixed(plant, controller, run_sys, x, (t0, t1), settings.step, **common)
+        return integrate_fixed(*kernels, x, (t0, t1), settings.step, **common)
     finally:
         if ahead:
             ahead.finish()

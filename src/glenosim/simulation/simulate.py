@@ -15,7 +15,7 @@ import numpy as np
 from glenosim._native.cache import COMPILES
 from glenosim.dynamics.forward import state_terms
 from glenosim.engine.outputs import dense_outputs
-from glenosim.engine.system import build_system
+from glenosim.engine.system import build_system, new_workspace
 from glenosim.errors import InputError, ModelFileError
 from glenosim.integrate.solve import GRID_TOLERANCE
 from glenosim.interrupts import stop_requests
@@ -79,12 +79,12 @@ def _check_grid(settings: Settings, duration: float) -> None:
                              f"{value:g} s = {ratio:.6g} steps")
 
 
-def _check_muscle_lengths(model: Model, sys, reference: Reference, duration: float) -> None:
+def _check_muscle_lengths(model: Model, system, reference: Reference, duration: float) -> None:
     """Refuse, before simulating, a muscle path shorter than :data:`MIN_MUSCLE_LENGTH_M` on the desired motion
     (at 51 evenly spaced times of ``[0, duration]`` s): it has no direction to pull in."""
     for t in np.linspace(0.0, duration, 51):
         q, qd, _ = reference(t)
-        length = state_terms(sys, q, qd)[0].length
+        length = state_terms(system, q, qd)[0].length
         j = int(np.argmin(length))
         if not length[j] >= MIN_MUSCLE_LENGTH_M:
             raise ModelFileError(f"{model.path}: muscles.{model.muscle_names[j]}",
@@ -132,21 +132,21 @@ def simulate(model: str | Path | Model = "default", motion: str | Path | Referen
     _check_grid(settings, duration)
     try:
         weights, force_min, force_max = _load_sharing_arrays(model, settings)
-        sys = build_system(model, reference.knots, reference.coeffs, controller=settings.controller,
-                           gain=settings.gain, hand_load=settings.hand_load, reserve_weight=settings.reserve_weight,
-                           hold_feedback=settings.held == "feedback", weights=weights,
-                           force_min=force_min, force_max=force_max, girdle=settings.girdle,
-                           stability=stability_of(model, settings), stability_weight=settings.stability_weight)
+        system = build_system(model, reference.knots, reference.coeffs, controller=settings.controller,
+                              gain=settings.gain, hand_load=settings.hand_load, reserve_weight=settings.reserve_weight,
+                              hold_feedback=settings.held == "feedback", weights=weights,
+                              force_min=force_min, force_max=force_max, girdle=settings.girdle,
+                              stability=stability_of(model, settings), stability_weight=settings.stability_weight)
     except np.linalg.LinAlgError as exc:  # the girdle rhythm's spline fit is the only solve in the set-up
         raise ModelFileError(f"{model.path}: rhythm", "a rhythm table that determines its spline fit",
                              f"a singular fit ({exc})") from None
-    _check_muscle_lengths(model, sys, reference, duration)
+    _check_muscle_lengths(model, system, reference, duration)
     with stop_requests() as stop:
-        run = integrate_in_chunks(sys, reference, settings, duration, stop, progress=progress)
+        run = integrate_in_chunks(system, new_workspace(system), reference, settings, duration, stop, progress=progress)
         t, xs, us = run.t, run.xs, run.us
         if settings.step is not None and settings.output_step < settings.step * (1 - 1e-9) and t.size > 1:
-            t, xs, us = dense_outputs(sys, settings.held is not None, settings.output_step, t, xs, us)
-        result = assemble(model, reference, sys, settings, t, xs, us, run.status, run.message, run.counters,
+            t, xs, us = dense_outputs(system, settings.held is not None, settings.output_step, t, xs, us)
+        result = assemble(model, reference, system, settings, t, xs, us, run.status, run.message, run.counters,
                           motion_sha256=reference.sha256, motion_name=_motion_name(motion, reference))
         if stop.requested and run.reached_end:  # a stop request during the post-processing
             message = (f"{interrupted_message(stop, float(t[-1]))} (the run had reached its end; the request came "
