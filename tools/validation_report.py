@@ -71,6 +71,45 @@ def leaves_inside_above(result):
     return elevation[up][outside[-1]] if outside.size else elevation[0]
 
 
+def peak_bounds(result):
+    """(time s, names of the lines at their F_max) at the joint-force peak of ``result``."""
+    k = int(np.nanargmax(np.linalg.norm(result.joint_force_thorax[:result.n_finite], axis=1)))
+    force = result.force_ff[k] + result.force_fb[k]
+    at_max = [name for name, f, f_max in zip(result.muscle_names, force, result.muscle_force_max, strict=True)
+              if f >= 0.999 * f_max]
+    return float(result.time[k]), at_max
+
+
+def rotation_arm_mm(model_name, q, line):
+    """External-rotation moment arm -dL/dq (mm, about the humerus's long axis) of ``line`` at the coordinates
+    ``q`` (rad) in each wrapping mode."""
+    from glenosim.dynamics.forward import state_terms
+    from glenosim.engine.system import build_system
+    from glenosim.model.load import load_model
+    from glenosim.motion.library import paper_motion
+
+    motion, arms = paper_motion(), {}
+    for wrapping in ("continuous", "source"):
+        model = load_model(model_name).with_wrapping(wrapping)
+        system = build_system(model, motion.knots, motion.coeffs)
+        B = state_terms(system, np.array(q, dtype=float), np.zeros(3))[0].B
+        arms[wrapping] = 1e3 * B[2, model.muscle_names.index(line)]
+    return arms
+
+
+def latissimus_sentence(arms):
+    """What the latissimus line's external-rotation moment arms (mm, per wrapping mode) say against cadaver data,
+    in which latissimus dorsi is an internal rotator throughout flexion (Ackland & Pandy 2011)."""
+    text = (f"The latissimus line's external-rotation moment arm there is {arms['continuous']:+.1f} mm in the "
+            f"default `continuous` wrapping and {arms['source']:+.1f} mm in `source`")
+    if arms["continuous"] > 0 > arms["source"]:
+        return (text + ": the shortest-path rule takes it round the other side of the humeral shaft, which makes "
+                "it an external rotator against the cadaver data, so the load sharing can recruit it for the "
+                "external rotation the other lines lack and balance its adduction with the deltoid and the cuff "
+                "([wrapping.md](wrapping.md)).")
+    return text + "."
+
+
 def run(model, motion, stability, label):
     settings = Settings(stability=stability, threads=1, extra={"scenario": f"{label}, stability {stability}"})
     return simulate(model, motion, settings)
@@ -185,6 +224,9 @@ def render(paper, elevations, cuff):
     shear = ("superior" if glenoid30[2] > 0 else "inferior") if abs(glenoid30[2]) >= abs(glenoid30[1]) else (
         "anterior" if glenoid30[1] > 0 else "posterior")
     inside_above = leaves_inside_above(elevations["scapular-plane elevation, off"])
+    flexion = elevations["forward flexion, off"]
+    peak_time, at_max = peak_bounds(flexion)
+    lat = rotation_arm_mm("default", flexion.q[int(np.searchsorted(flexion.time, peak_time))], "LAT_DORSI_LUMB")
     return TEMPLATE.format(
         paper_summary=head + "\n" + paper_rows, paper_table=paper_table,
         elev_summary=head + "\n" + elev_rows, elev_table=elev_table, cuff_table="\n".join(cuff_lines),
@@ -212,6 +254,8 @@ def render(paper, elevations, cuff):
         ratio_worst_off=fmt(worst_off["stability_ratio_peak"], ".2f"),
         res_intact_cone=f"{intact_cone['reserve_peak_Nm']:.3g}", res_worst_cone=f"{worst_cone['reserve_peak_Nm']:.3g}",
         out_worst_cone=f"{worst_cone['time_outside_cone_percent']:.1f}", status_worst_cone=worst_cone["status"],
+        peak_time=f"{peak_time:.2f}", at_max=", ".join(at_max) or "no line",
+        lat_sentence=latissimus_sentence(lat),
         bergmann=f"{BERGMANN_PEAK_BW:.0f}", charlton_lo=f"{CHARLTON_ADL_BW[0]:.0f}",
         charlton_hi=f"{CHARLTON_ADL_BW[1]:.0f}",
     )
@@ -280,7 +324,8 @@ Minimum-jerk elevation from 5 to 150 deg in 6 s, then held 1 s (`examples/should
   {flex150} % BW at 90, 120, 150 deg (with the condition).  The forward-flexion peak ({flex_peak} % BW;
   {flex_free} % BW over the samples without reserves) lies in the range where the muscles cannot produce the
   {reserve_coordinate} torque (reserves up to {flex_reserve} N m): there the load sharing drives single muscles
-  to their bounds.
+  to their bounds.  At the peak (forward flexion without the condition, {peak_time} s) the lines at their F_max
+  are: {at_max}.  {lat_sentence}
   Likely reasons, in the model, why the force does not rise like the in-vivo one: (1) only the GH-spanning lines act
   on the humerus, so no biceps or triceps adds compression along the shaft; (2) the girdle follows a fixed rhythm and
   scapular muscles are not
