@@ -3,11 +3,12 @@ infinite cylinders, by constrained minimisation (scipy SLSQP), test-only.
 
 The polyline has n free vertices.  Each of its n + 1 segments is constrained to stay outside each cylinder exactly:
 the smallest squared distance of the segment from the axis (in the plane normal to it, a clamped quadratic in the
-segment parameter) is at least r^2.  Every admissible polyline is an admissible path, so the result is an upper
-bound on the shortest admissible path (up to the solver's tolerance); it converges to it from above like n^-2
-(the polyline cuts no corner of a wrapped arc, it runs outside it).  Several initial guesses (the straight line and
-the same line bent sideways in six directions, pushed out of both cylinders) are tried and the shortest
-admissible local optimum is kept; the kernels under test are not used.  Thorax frame, m.
+segment parameter) is at least r^2.  Every admissible polyline is an admissible path, so the result bounds the
+shortest admissible path from above (up to the solver's tolerance), and approaches it as n grows (the polyline
+cuts no corner of a wrapped arc, it runs outside it) if one of its starts leads to the shortest path's class.
+The starts: the straight line and the same line bent sideways in six directions, pushed out of both cylinders;
+a caller may add one of its own (a test: the kernel's path, so that the minimiser also searches that class; the
+optimum is still the minimiser's).  The shortest admissible local optimum is kept.  Thorax frame, m.
 """
 
 import numpy as np
@@ -65,9 +66,18 @@ def initial_guesses(P, S, cylinders, n):
     return guesses
 
 
-def shortest_polyline(P, S, cylinders, n=32):
+def resampled(points, n):
+    """n vertices spaced evenly by arc length along the polyline ``points`` (its ends excluded)."""
+    points = np.asarray(points, float)
+    at = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    t = np.linspace(0.0, at[-1], n + 2)[1:-1]
+    return np.stack([np.interp(t, at, points[:, k]) for k in range(3)], axis=1)
+
+
+def shortest_polyline(P, S, cylinders, n=32, start=None):
     """``(length, vertices)`` of the shortest admissible polyline P -> S with n free vertices found from the
-    initial guesses, or None when no guess reached an admissible optimum.  ``cylinders``: ``(C, z, r)`` each."""
+    initial guesses, or None when no guess reached an admissible optimum.  ``cylinders``: ``(C, z, r)`` each;
+    ``start``: the corner points of one more initial guess (P, ..., S), resampled and pushed out."""
     P, S = np.asarray(P, float), np.asarray(S, float)
     cylinders = [(np.asarray(C, float), np.asarray(z, float) / np.linalg.norm(z), float(r)) for C, z, r in cylinders]
 
@@ -99,8 +109,11 @@ def shortest_polyline(P, S, cylinders, n=32):
             rows.append(J[:, 1:-1, :].reshape(n + 1, 3 * n))
         return np.vstack(rows)
 
+    guesses = initial_guesses(P, S, cylinders, n)
+    if start is not None:
+        guesses.append(_pushed_out(resampled(start, n), cylinders))
     best = None
-    for guess in initial_guesses(P, S, cylinders, n):
+    for guess in guesses:
         result = minimize(length, guess.ravel(), jac=True, method="SLSQP",
                           constraints=[{"type": "ineq", "fun": clearance, "jac": clearance_jacobian}],
                           options={"maxiter": 1000, "ftol": 1e-13})

@@ -41,23 +41,29 @@ def test_oracle_reproduces_the_planar_analytic_case():
     assert np.all(axis_distance(vertices, C1, Z) >= r - 1e-6) and np.all(axis_distance(vertices, C2, Z) >= r - 1e-6)
 
 
-def _piece_clearance(inputs, result):
-    """The smallest clearance of a kernel path's straight pieces from the cylinders next to them, m (as in
-    test_wrap_continuous: the first piece outside U, the bridge outside both, the last outside V)."""
+def _piece_clearances(inputs, result):
+    """The smallest clearance of a kernel path's straight pieces from the cylinders next to them (as in
+    test_wrap_continuous: the first piece outside U, the bridge outside both, the last outside V), and of its far
+    pieces from the other cylinder (the first from V, the last from U), m.  The kernel does not hold the far pieces
+    to the other cylinder (its infinite extension far from its bone is no obstacle); the polyline, outside both
+    cylinders everywhere, is its reference only where they clear it too."""
     P, S, C1, z1, R1, C2, z2, R2 = inputs
     _, _, Q1, T1, Q2, T2, _, _ = result
     r1 = min(abs(R1), axis_distance(P, C1, z1))
     r2 = min(abs(R2), axis_distance(S, C2, z2))
     samples = np.linspace(0.0, 1.0, 2001)[:, None]
-    return min((axis_distance(a + samples * (b - a), C, z) - r).min()
-               for a, b, C, z, r in ((P, Q1, C1, z1, r1), (T1, Q2, C1, z1, r1), (T1, Q2, C2, z2, r2),
-                                     (T2, S, C2, z2, r2)))
+
+    def clearance(pieces):
+        return min((axis_distance(a + samples * (b - a), C, z) - r).min() for a, b, C, z, r in pieces)
+
+    return (clearance(((P, Q1, C1, z1, r1), (T1, Q2, C1, z1, r1), (T1, Q2, C2, z2, r2), (T2, S, C2, z2, r2))),
+            clearance(((P, Q1, C2, z2, r2), (T2, S, C1, z1, r1))))
 
 
 def _line_poses(model_name, high, step_deg):
     """``(muscle, elevation in deg, wrap inputs, kernel result, clearance)`` of the model's double-cylinder lines
-    with both cylinders touched, over the workspace sweeps at ``step_deg``, above ``HIGH_ELEVATION_DEG``
-    (``high``) or at most that."""
+    with both cylinders touched and the far pieces clear of the other cylinder (see :func:`_piece_clearances`),
+    over the workspace sweeps at ``step_deg``, above ``HIGH_ELEVATION_DEG`` (``high``) or at most that."""
     from glenosim.geometry.monitor import PathGeometry, workspace_sweeps
     from glenosim.kinematics.rotations import humerus_rotation, isb_from_rotation
     from glenosim.model.arrays import OBSTACLE_DOUBLE_CYLINDER
@@ -78,7 +84,9 @@ def _line_poses(model_name, high, step_deg):
                 inputs = _double_cylinder_inputs(arrays, j, geometry._body_R, geometry._body_origin)
                 result = wrap_double_cylinder(*inputs, True)
                 if result[6] and result[7]:
-                    found.append((model.muscle_names[j], elevation, inputs, result, _piece_clearance(inputs, result)))
+                    near, far = _piece_clearances(inputs, result)
+                    if far >= -ROUNDING:
+                        found.append((model.muscle_names[j], elevation, inputs, result, near))
     return found
 
 
@@ -98,7 +106,8 @@ def _compare(cases):
     for name, elevation, (P, S, C1, z1, R1, C2, z2, R2), result, clearance in cases:
         r1 = min(abs(R1), axis_distance(P, C1, z1))
         r2 = min(abs(R2), axis_distance(S, C2, z2))
-        oracle = shortest_polyline(P, S, [(C1, z1, r1), (C2, z2, r2)], ORACLE_VERTICES)
+        _, _, Q1, T1, Q2, T2, _, _ = result
+        oracle = shortest_polyline(P, S, [(C1, z1, r1), (C2, z2, r2)], ORACLE_VERTICES, start=(P, Q1, T1, Q2, T2, S))
         if oracle is None:
             raise RuntimeError(f"{name} at {elevation:.1f} deg: the oracle found no admissible polyline")
         rows.append((result[1] - oracle[0], clearance))
