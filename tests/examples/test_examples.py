@@ -3,7 +3,6 @@ promised: the API tour reads its run folder back bit for bit, the cuff-deficienc
 sweep example draws its figure."""
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -14,9 +13,10 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def _run(script, *args, cwd):
-    env = os.environ | {"PYTHONPATH": os.pathsep.join([str(EXAMPLES.parent / "src"), os.environ.get("PYTHONPATH", "")])}
-    done = subprocess.run([sys.executable, str(EXAMPLES / script), *args], cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=900)
+    """Run an example with the glenosim this test imports (the installed one, as a user's would be: a copy from the
+    source tree would be a second installation and compile its own kernels, four minutes on a fresh machine)."""
+    done = subprocess.run([sys.executable, str(EXAMPLES / script), *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=900)
     assert done.returncode == 0, done.stderr[-3000:]
     return done.stdout
 

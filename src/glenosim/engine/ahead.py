@@ -6,10 +6,11 @@ only, and with fixed steps every time a run will ask for is known before it star
 workspace's memo records will serve, and :func:`fill_schedule` computes them on a second thread (with its own
 workspace) while the driver integrates, publishing each record as it completes it
 (:mod:`glenosim._native.handoff`).  :class:`FeedforwardAhead` installs :func:`scheduled_plant` and
-:func:`scheduled_controller` for such a chunk: before the plain plant and controller run they look the time up in
-the workspace's records, then take the schedule's next record when it is that of the time asked for
-(:func:`take_scheduled`), and compute it only when it is not there.  A record is the same function of time on the
-same arrays, so a run gives bitwise the results it gives on one thread.
+:func:`scheduled_controller` for such a chunk: where the time asked for is in neither of the workspace's records,
+they take the schedule's next record when it is that of that time (:func:`take_scheduled`), and then call the
+plain plant and controller, which find it there (or compute it when the schedule did not have it).  The two are
+thin: the physics stays compiled once, in the plain kernels.  A record is the same function of time on the same
+arrays, so a run gives bitwise the results it gives on one thread.
 
 If the producer falls behind for longer than the schedule's patience (another process on the core, say), the
 integrating thread computes that record itself and the producer skips past it: a busy machine costs at most the
@@ -26,8 +27,8 @@ from numba import njit
 
 from glenosim._native.borrow import borrowed
 from glenosim._native.handoff import load_acquire, spin_pause, store_release
-from glenosim.engine.controller import compute_feedforward, control_into, feedforward_into
-from glenosim.engine.plant import derivative_into
+from glenosim.engine.controller import controller, feedforward_into
+from glenosim.engine.plant import plant
 from glenosim.engine.system import (
     COUNT_FEEDFORWARD,
     FEEDFORWARD_RECORD,
@@ -92,14 +93,16 @@ def take_scheduled(work, schedule, t):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def feedforward_scheduled(t, system, work, schedule):
-    """:func:`glenosim.engine.controller.feedforward_into` with the schedule looked up before computing: the
-    workspace's records, then the schedule's next one, then a computation."""
-    if holds_feedforward(work, t):
+def take_from_schedule(t, work, schedule):
+    """Where the feedforward of time t (s) is in neither of the workspace's records, make the schedule's record of
+    it the current one as :func:`glenosim.engine.controller.feedforward_into` would make a computed one (the
+    current record becomes the previous); otherwise, or when the schedule does not have it, leave the workspace as
+    it is for the plain kernels to find or compute it."""
+    if holds_feedforward(work, t) or work.previous_feedforward[MEMO_TIME] == t:
         return
     move_feedforward(work, work.previous_feedforward, True, True)
-    if not holds_feedforward(work, t) and not take_scheduled(work, schedule, t):
-        compute_feedforward(t, system, work)
+    if not take_scheduled(work, schedule, t):
+        move_feedforward(work, work.previous_feedforward, True, True)  # undone: the plain kernel computes it
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -108,8 +111,8 @@ def scheduled_plant(t, x, u, params):
     taken from the schedule when there."""
     system, work, schedule = borrowed(params)  # the caller holds params until we return
     if system.hold_feedback:
-        feedforward_scheduled(t, system, work, schedule)
-    return derivative_into(t, x, u, system, work)
+        take_from_schedule(t, work, schedule)
+    return plant(t, x, u, (system, work))  # a call, not inlined: the physics is compiled once, in the plant
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -117,8 +120,8 @@ def scheduled_controller(t, x, params):
     """The controller with ``params = (system, workspace, schedule)``: its feedforward taken from the schedule when
     there."""
     system, work, schedule = borrowed(params)  # the caller holds params until we return
-    feedforward_scheduled(t, system, work, schedule)
-    return control_into(t, x, system, work)
+    take_from_schedule(t, work, schedule)
+    return controller(t, x, (system, work))  # a call, not inlined: the physics is compiled once, in the controller
 
 
 @njit(cache=True)
