@@ -202,3 +202,66 @@ def test_continuous_double_cylinder_path_never_passes_through_either_cylinder(do
 def test_continuous_double_cylinder_path_above_140_deg(double_cylinder_clearances):
     _, (clearance, _, elevation, _, _) = double_cylinder_clearances
     assert clearance[elevation > HIGH_ELEVATION_DEG].min() >= -TOUCH
+
+
+@pytest.mark.parametrize("model_name", ["default", "full"])
+def test_double_cylinder_search_order_changes_no_choice(model_name):
+    """The continuous double cylinder iterates the sense pairs in the order of a bound and stops early; over the
+    workspace sweeps at 2 deg it keeps the path that an exhaustive search over all four pairs keeps (same
+    admissibility test, written here), and every admissible path over both cylinders is at least as long as its
+    pair's bound (each cylinder's wrap alone, computed here with the cylinder kernel), except where the iteration
+    shrank a cylinder to the bridge (the kinked high-elevation poses, counted)."""
+    from glenosim.geometry.cylinder import axial_split, cylinder_absolute, unit_axis
+
+    def _wrap_alone_length(P, S, C, z, R):
+        status, length = cylinder_absolute(P, S, C, z, R)[:2]
+        return length if st.is_wrapped(status) else float(np.linalg.norm(np.subtract(S, P)))
+
+    from glenosim.geometry.double_cylinder import (
+        _cylinder_penetration,
+        _pieces_clear,
+        double_cylinder_continuous,
+        double_cylinder_source,
+    )
+    from glenosim.geometry.monitor import PathGeometry, workspace_sweeps
+    from glenosim.model.arrays import OBSTACLE_DOUBLE_CYLINDER
+    from glenosim.model.load import load_model
+
+    model = load_model(model_name).with_wrapping("continuous")
+    arrays = model.arrays
+    lines = np.flatnonzero(arrays.obstacle_type == OBSTACLE_DOUBLE_CYLINDER)
+    geometry = PathGeometry(model)
+    compared = below_bound = 0
+    for _, _, qs in workspace_sweeps(2.0):
+        for q in qs:
+            geometry.at(q)
+            for j in lines:
+                P, S, C1, z1, R1, C2, z2, R2 = (
+                    tuple(map(float, x)) if np.ndim(x) else float(x)
+                    for x in _double_cylinder_inputs(arrays, j, geometry._body_R, geometry._body_origin))
+                u1, u2 = unit_axis(z1)[1], unit_axis(z2)[1]
+                r1 = min(abs(R1), axial_split(np.subtract(P, C1), u1)[2])
+                r2 = min(abs(R2), axial_split(np.subtract(S, C2), u2)[2])
+                if max(_cylinder_penetration(P, S, C1, u1, r1), _cylinder_penetration(P, S, C2, u2, r2)) <= 0.0:
+                    continue
+                best = None
+                for sense1 in (1.0, -1.0):
+                    for sense2 in (1.0, -1.0):
+                        c = double_cylinder_source(P, S, C1, z1, sense1 * abs(R1), C2, z2, sense2 * abs(R2))
+                        if c[0] < 0:
+                            continue
+                        ok = _pieces_clear(P, S, c[2], c[4], c[5], C1, u1, r1, C2, u2, r2)
+                        if ok and c[4] and c[5]:
+                            bound = max(_wrap_alone_length(P, S, C1, z1, sense1 * abs(R1)),
+                                        _wrap_alone_length(P, S, C2, z2, sense2 * abs(R2)))
+                            if c[0] == st.WRAPPED_RADIUS_REDUCED:
+                                below_bound += c[1] < bound - 1e-12
+                            else:
+                                assert c[1] >= bound - 1e-12, (model.muscle_names[j], np.degrees(q))
+                        if best is None or (ok and not best[1]) or (ok == best[1] and c[1] < best[0]):
+                            best = (c[1], ok)
+                kept = double_cylinder_continuous(P, S, C1, z1, R1, C2, z2, R2)[1]
+                assert kept == pytest.approx(best[0], abs=1e-12), (model.muscle_names[j], np.degrees(q))
+                compared += 1
+    print(f"{model_name}: {compared} wrapped line poses; {below_bound} kinked paths below their bound")
+    assert compared > 1000

@@ -190,16 +190,36 @@ def _pieces_clear(P, S, points, active1, active2, C1, u1, r1, C2, u2, r2):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
+def _wrap_alone_length(P, S, C, z, R):
+    """Length of the one-cylinder wrap P -> S in the sense of R (the source's rule and radius safeguard), or
+    ``|PS|`` where it does not wrap (m)."""
+    pz, pp, rho = axial_split(sub(P, C), z)
+    sz, sp, sig = axial_split(sub(S, C), z)
+    status, arc = cylinder_arc(pz, pp, rho, sz, sp, sig, z, R)
+    if not st.is_wrapped(status):
+        return distance(P, S)
+    r, _, a, c, phi = arc
+    return math.hypot(a + r * phi + c, sz - pz)
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
 def double_cylinder_continuous(P, S, C1, z1, R1, C2, z2, R2):
     """The ``continuous`` wrapping mode of :func:`double_cylinder_source` (same arguments and result).
 
-    Straight when the straight line clears both cylinders.  Otherwise the source's iteration is run once for each
-    pair of turning senses (the radii's magnitudes with either sign), and the shortest converged path whose
-    straight pieces stay outside both cylinders is kept: each such path is locally shortest, so the shortest of
-    them is the shortest path over the pair, whatever the signs of R1 and R2 prescribe.  The clearance radii are
-    |R| reduced, as the source's radius safeguard does, to the distance of the cylinder's own fixed end (P for U,
-    S for V) from its axis.  If no path is
-    admissible, the shortest converged one is kept and its status says ``NOT_CONVERGED`` when none converged.
+    Straight when the straight line clears both cylinders.  Otherwise the source's iteration is run for the pairs
+    of turning senses (the radii's magnitudes with either sign), and the shortest converged path whose straight
+    pieces stay outside both cylinders is kept: each such path is locally shortest, so the shortest of them is
+    the shortest path over the pair, whatever the signs of R1 and R2 prescribe.  The clearance radii are |R|
+    reduced, as the source's radius safeguard does, to the distance of the cylinder's own fixed end (P for U, S
+    for V) from its axis.  If no path is admissible, the shortest converged one is kept and its status says
+    ``NOT_CONVERGED`` when none converged.
+
+    The pairs are iterated in the order of a bound, the longer of their two cylinders' wraps alone
+    (:func:`_wrap_alone_length`), and the search stops at the first pair whose bound is no shorter than an
+    admissible path already found.  A path over both cylinders, each passed on the side of its sense, is no shorter
+    than either wrap alone, so for those the bound holds (but where the iteration shrinks a cylinder to the
+    bridge); a pair whose iteration would end on one cylinder is skipped by it as well, which over the workspace
+    sweeps changes no choice (tests/unit/test_wrap_continuous.py).
     """
     fault1, u1 = axial_input_fault(P, S, C1, z1, R1)
     fault2, u2 = axial_input_fault(P, S, C2, z2, R2)
@@ -211,17 +231,31 @@ def double_cylinder_continuous(P, S, C1, z1, R1, C2, z2, R2):
     straight = (st.NO_WRAP, distance(P, S), (P, P, S, S), (line, line, line, line), False, False)
     if max(_cylinder_penetration(P, S, C1, u1, r1), _cylinder_penetration(P, S, C2, u2, r2)) <= 0.0:
         return straight
-    best = double_cylinder_source(P, S, C1, z1, abs(R1), C2, z2, abs(R2))
-    best_ok = best[0] >= 0 and _pieces_clear(P, S, best[2], best[4], best[5], C1, u1, r1, C2, u2, r2)
-    for k in range(1, 4):
+    b1p, b1m = _wrap_alone_length(P, S, C1, u1, abs(R1)), _wrap_alone_length(P, S, C1, u1, -abs(R1))
+    b2p, b2m = _wrap_alone_length(P, S, C2, u2, abs(R2)), _wrap_alone_length(P, S, C2, u2, -abs(R2))
+    bounds = (max(b1p, b2p), max(b1m, b2p), max(b1p, b2m), max(b1m, b2m))  # pair k: bit 1 flips U, bit 2 V
+    best = straight
+    best_ok = False
+    found = False
+    tried = 0
+    for _ in range(4):
+        k = -1
+        for i in range(4):
+            if not (tried >> i) & 1 and (k < 0 or bounds[i] < bounds[k]):
+                k = i
+        tried |= 1 << k
+        if best_ok and bounds[k] >= best[1]:
+            break  # the remaining pairs' bounds are no shorter
         sense1 = -1.0 if k & 1 else 1.0
         sense2 = -1.0 if k & 2 else 1.0
         candidate = double_cylinder_source(P, S, C1, z1, sense1 * abs(R1), C2, z2, sense2 * abs(R2))
         if candidate[0] < 0:
+            if not found:
+                best = candidate
             continue
         ok = _pieces_clear(P, S, candidate[2], candidate[4], candidate[5], C1, u1, r1, C2, u2, r2)
-        if best[0] < 0 or (ok and not best_ok) or (ok == best_ok and candidate[1] < best[1]):
-            best, best_ok = candidate, ok
+        if not found or (ok and not best_ok) or (ok == best_ok and candidate[1] < best[1]):
+            best, best_ok, found = candidate, ok, True
     return best
 
 
