@@ -117,8 +117,8 @@ def main():
     for j, name in enumerate(model.muscle_names):
         one = MuscleArrays(*(np.ascontiguousarray(a[j:j + 1]) for a in arrays))
         out1 = _outputs(1)
-        _all_poses(body_R[:1], body_origin[:1], one, *out1)
-        us = _median_us_per_pose(lambda: _all_poses(body_R, body_origin, one, *out1), n_poses, ARGS.repeats)
+        _all_poses(body_R[:1], body_origin[:1], rate[:1], one, *out1)
+        us = _median_us_per_pose(lambda: _all_poses(body_R, body_origin, rate, one, *out1), n_poses, ARGS.repeats)
         s = statuses[:, j]
         wrapped = np.isin(s, (1, 2, 4)).mean()
         kind = TYPE_NAMES[int(arrays.obstacle_type[j])]
