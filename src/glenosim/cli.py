@@ -261,7 +261,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=_cmd_run)
 
     cache = sub.add_parser("cache", help="where the compiled numerical core is cached, and how to clear it",
-                           description="glenosim compiles its numerical core on the first run (1-2 minutes) "
+                           description="glenosim compiles its numerical core on the first run (3-5 minutes) "
                                        "and caches it in a per-user folder that survives reinstalls: "
                                        "$NUMBA_CACHE_DIR if set, else ~/.cache/glenosim/numba/<sources> on Linux "
                                        "($XDG_CACHE_HOME respected), ~/Library/Caches/glenosim/numba on macOS, "

@@ -29,7 +29,7 @@ import threading
 import time
 from pathlib import Path
 
-NOTICE = "compiling the numerical core (first run only, 1-2 minutes)"
+NOTICE = "compiling the numerical core (first run only, 3-5 minutes)"
 
 
 def user_cache_root() -> Path:
