@@ -278,7 +278,8 @@ def test_docs_cite_only_scripts_that_exist():
                                                                             if not (REPO / p).is_file())
     readme = (REPO / "README.md").read_text()
     assert "last round" not in readme and "this round" not in readme
-    assert "about 45 s" not in readme and "1.5 minutes" not in readme and readme.count("3-5 minutes") >= 2 and "1-2 minutes" not in readme
+    assert "about 45 s" not in readme and "1.5 minutes" not in readme and "1-2 minutes" not in readme
+    assert readme.count("3-5 minutes") >= 2
 
 
 def test_the_opensim_benchmark_asks_for_its_peer_folder(tmp_path):
