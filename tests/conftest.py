@@ -1,6 +1,14 @@
-"""pytest configuration: the ``--runslow`` flag (shared paths and helpers live in ``tests/support.py``)."""
+"""pytest configuration: the ``--runslow`` flag, and a second process that compiles part of the numerical core
+while the session starts (``tests/warm_compile.py``; shared paths and helpers live in ``tests/support.py``)."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
+
+WARM_COMPILE = Path(__file__).with_name("warm_compile.py")
 
 
 def pytest_addoption(parser):
@@ -14,3 +22,17 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "slow" in item.keywords:
             item.add_marker(skip_slow)
+
+
+def pytest_sessionstart(session):
+    if os.environ.get("GLENOSIM_WARM_COMPILE", "1") == "0":
+        return
+    session.config.warm_compile = subprocess.Popen([sys.executable, str(WARM_COMPILE)], stdout=subprocess.DEVNULL,
+                                                   stderr=subprocess.DEVNULL)
+
+
+def pytest_sessionfinish(session):
+    warm = getattr(session.config, "warm_compile", None)
+    if warm is not None and warm.poll() is None:
+        warm.terminate()
+        warm.wait(timeout=30)
