@@ -34,5 +34,5 @@ def pytest_sessionstart(session):
 def pytest_sessionfinish(session):
     warm = getattr(session.config, "warm_compile", None)
     if warm is not None and warm.poll() is None:
-        warm.terminate()
-        warm.wait(timeout=30)
+        warm.kill()  # SIGTERM waits for the compilation under way; numba writes each cache file whole (rename)
+        warm.wait()
