@@ -7,7 +7,6 @@ so the tests that use them later load them.  It changes no result: started by ``
 ``GLENOSIM_WARM_COMPILE=0`` to skip it), its runs go to a temporary folder and its output is discarded.
 """
 
-import sys
 import tempfile
 from pathlib import Path
 
@@ -22,4 +21,3 @@ if __name__ == "__main__":
     with tempfile.TemporaryDirectory(prefix="glenosim-warm-") as folder:
         for k, options in enumerate(RUNS):
             main(["run", "--out", str(Path(folder) / str(k)), "--no-figures", *options])
-    sys.exit(0)

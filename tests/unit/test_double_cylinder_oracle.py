@@ -116,13 +116,18 @@ def _compare(cases):
     return np.array(rows)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("model_name", ["default", "full"])
-def test_continuous_double_cylinder_is_the_shortest_path_up_to_140_deg(model_name):
-    rows = _compare(_spread(_line_poses(model_name, high=False, step_deg=10.0)))
+def _assert_shortest_admissible(rows):
+    """The kernel's path is clear of both cylinders and no longer than the polyline, nor shorter by more than the
+    polyline's own excess (rows of :func:`_compare`)."""
     assert np.all(rows[:, 1] >= -ROUNDING)
     assert np.all(rows[:, 0] <= ROUNDING)
     assert np.all(rows[:, 0] >= -POLYLINE_EXCESS)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model_name", ["default", "full"])
+def test_continuous_double_cylinder_is_the_shortest_path_up_to_140_deg(model_name):
+    _assert_shortest_admissible(_compare(_spread(_line_poses(model_name, high=False, step_deg=10.0))))
 
 
 @pytest.mark.slow
@@ -132,7 +137,4 @@ def test_continuous_double_cylinder_is_the_shortest_path_up_to_140_deg(model_nam
     "no candidate of the kernel does (docs/wrapping.md)"))
 @pytest.mark.parametrize("model_name", ["default", "full"])
 def test_continuous_double_cylinder_is_the_shortest_admissible_path_above_140_deg(model_name):
-    rows = _compare(_deepest(_line_poses(model_name, high=True, step_deg=2.0)))
-    assert np.all(rows[:, 1] >= -ROUNDING)
-    assert np.all(rows[:, 0] <= ROUNDING)
-    assert np.all(rows[:, 0] >= -POLYLINE_EXCESS)
+    _assert_shortest_admissible(_compare(_deepest(_line_poses(model_name, high=True, step_deg=2.0))))

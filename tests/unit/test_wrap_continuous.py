@@ -212,11 +212,6 @@ def test_double_cylinder_search_order_changes_no_choice(model_name):
     pair's bound (each cylinder's wrap alone, computed here with the cylinder kernel), except where the iteration
     shrank a cylinder to the bridge (the kinked high-elevation poses, counted)."""
     from glenosim.geometry.cylinder import axial_split, cylinder_absolute, unit_axis
-
-    def _wrap_alone_length(P, S, C, z, R):
-        status, length = cylinder_absolute(P, S, C, z, R)[:2]
-        return length if st.is_wrapped(status) else float(np.linalg.norm(np.subtract(S, P)))
-
     from glenosim.geometry.double_cylinder import (
         _cylinder_penetration,
         _pieces_clear,
@@ -226,6 +221,10 @@ def test_double_cylinder_search_order_changes_no_choice(model_name):
     from glenosim.geometry.monitor import PathGeometry, workspace_sweeps
     from glenosim.model.arrays import OBSTACLE_DOUBLE_CYLINDER
     from glenosim.model.load import load_model
+
+    def wrap_alone_length(P, S, C, z, R):
+        status, length = cylinder_absolute(P, S, C, z, R)[:2]
+        return length if st.is_wrapped(status) else float(np.linalg.norm(np.subtract(S, P)))
 
     model = load_model(model_name).with_wrapping("continuous")
     arrays = model.arrays
@@ -252,8 +251,8 @@ def test_double_cylinder_search_order_changes_no_choice(model_name):
                             continue
                         ok = _pieces_clear(P, S, c[2], c[4], c[5], C1, u1, r1, C2, u2, r2)
                         if ok and c[4] and c[5]:
-                            bound = max(_wrap_alone_length(P, S, C1, z1, sense1 * abs(R1)),
-                                        _wrap_alone_length(P, S, C2, z2, sense2 * abs(R2)))
+                            bound = max(wrap_alone_length(P, S, C1, z1, sense1 * abs(R1)),
+                                        wrap_alone_length(P, S, C2, z2, sense2 * abs(R2)))
                             if c[0] == st.WRAPPED_RADIUS_REDUCED:
                                 below_bound += c[1] < bound - 1e-12
                             else:

@@ -193,13 +193,8 @@ def _pieces_clear(P, S, points, active1, active2, C1, u1, r1, C2, u2, r2):
 def _wrap_alone_length(P, S, C, z, R):
     """Length of the one-cylinder wrap P -> S in the sense of R (the source's rule and radius safeguard), or
     ``|PS|`` where it does not wrap (m)."""
-    pz, pp, rho = axial_split(sub(P, C), z)
-    sz, sp, sig = axial_split(sub(S, C), z)
-    status, arc = cylinder_arc(pz, pp, rho, sz, sp, sig, z, R)
-    if not st.is_wrapped(status):
-        return distance(P, S)
-    r, _, a, c, phi = arc
-    return math.hypot(a + r * phi + c, sz - pz)
+    status, length = cylinder_absolute(P, S, C, z, R)[:2]
+    return length if st.is_wrapped(status) else distance(P, S)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
