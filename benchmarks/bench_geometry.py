@@ -1,6 +1,6 @@
-"""Muscle path geometry speed: microseconds per pose for the 11 seed muscles (default model).
+"""Muscle path geometry speed: microseconds per pose for every line of a shipped model (default: ``default``).
 
-    python benchmarks/bench_geometry.py [--poses N] [--repeats K] [--cold]
+    python benchmarks/bench_geometry.py [--model M] [--poses N] [--repeats K] [--cold]
 
 Prints the first call's time (JIT compilation, or loading numba's on-disk cache; ``--cold`` uses an empty
 temporary cache so the compilation itself is timed), then the median over repeats of the time per pose: inside a
@@ -18,6 +18,7 @@ import time
 
 def _parse():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", default="default", help="a shipped model (default, full, multiline)")
     parser.add_argument("--poses", type=int, default=512)
     parser.add_argument("--repeats", type=int, default=25)
     parser.add_argument("--cold", action="store_true", help="compile into an empty temporary numba cache")
@@ -78,7 +79,7 @@ def _median_us_per_pose(run, n_poses, repeats):
 
 
 def main():
-    model = load_model("default")
+    model = load_model(ARGS.model)
     arrays = MuscleArrays(*(np.ascontiguousarray(a) for a in model.arrays))
     body_R, body_origin, rate = _poses(model, ARGS.poses)
     n_poses, n = len(body_R), model.n_muscles
@@ -104,10 +105,11 @@ def main():
     python_call = _median_us_per_pose(from_python, n_poses, max(3, ARGS.repeats // 5))
     evaluate_call = _median_us_per_pose(allocating, n_poses, max(3, ARGS.repeats // 5))
 
-    print(f"glenosim muscle geometry, {n} seed muscles, {n_poses} poses, median of {ARGS.repeats} repeats")
+    print(f"glenosim muscle geometry, model {ARGS.model}, {n} lines, {n_poses} poses, median of {ARGS.repeats} repeats")
     print(f"  first call ({'cold compile' if ARGS.cold else 'compile or cache load'}): {first_call:8.3f} s"
           f"   (benchmark loop: {driver_compile:.3f} s)")
-    print(f"  compiled loop over poses          : {compiled:8.2f} us/pose   (target <= 5 us)")
+    target = "   (target <= 5 us)" if ARGS.model == "default" else ""
+    print(f"  compiled loop over poses          : {compiled:8.2f} us/pose{target}")
     print(f"  muscle_geometry called from Python: {python_call:8.2f} us/pose   ({python_call / compiled:.1f} x)")
     print(f"  evaluate (allocates outputs)      : {evaluate_call:8.2f} us/pose   ({evaluate_call / compiled:.1f} x)")
     statuses = np.empty((n_poses, n), np.int64)
