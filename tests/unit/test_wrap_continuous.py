@@ -115,13 +115,15 @@ def axis_distance(X, C, z):
 
 def _double_cylinder_clearances(model_name):
     """Per double-cylinder line of the model in ``continuous`` mode over the workspace sweeps at 1 deg and the
-    paper's motion: the smallest clearance of its straight pieces from the cylinders next to them (m), and whether
-    the pose is a kinked one (:func:`glenosim.geometry.paths.kinked_double_cylinder`); counts of wrapped poses."""
+    paper's motion: the smallest clearance of its straight pieces from the cylinders next to them (m), whether the
+    pose is a kinked one (:func:`glenosim.geometry.paths.kinked_double_cylinder`), the axial positions of G and H
+    along V's axis from the GH centre (m, positive toward S; NaN for an inactive cylinder); counts of wrapped
+    poses."""
     from glenosim.geometry.double_cylinder import wrap_double_cylinder
     from glenosim.geometry.monitor import PathGeometry, workspace_sweeps
     from glenosim.geometry.paths import kinked_double_cylinder
     from glenosim.kinematics.rotations import humerus_rotation, isb_from_rotation
-    from glenosim.model.arrays import OBSTACLE_DOUBLE_CYLINDER
+    from glenosim.model.arrays import BODY_INDEX, OBSTACLE_DOUBLE_CYLINDER
     from glenosim.model.load import load_model
     from glenosim.motion.library import paper_motion
 
@@ -133,7 +135,7 @@ def _double_cylinder_clearances(model_name):
     poses = [q for _, _, qs in workspace_sweeps(1.0) for q in qs]
     poses += [reference(t)[0] for t in np.linspace(0.0, reference.duration, 721)]
     samples = np.linspace(0.0, 1.0, 2001)[:, None]
-    clearances, kinked, elevation, wrapped, both = [], [], [], 0, 0
+    clearances, kinked, elevation, axial, wrapped, both = [], [], [], [], 0, 0
     for q in poses:
         geometry.at(q)
         kinks = kinked_double_cylinder(geometry._body_R, geometry._body_origin, arrays)
@@ -164,8 +166,12 @@ def _double_cylinder_clearances(model_name):
                 clearance = min(clearance, (axis_distance(a + samples * (b - a), C, z) - radius).min())
             clearances.append(clearance)
             kinked.append(kinks[j])
+            gh = geometry._body_origin[BODY_INDEX["humerus"]]
+            toward_S = (S - gh) @ z2 / np.linalg.norm(z2)
+            axial.append([np.sign(toward_S) * (X - gh) @ z2 / np.linalg.norm(z2) if on else np.nan
+                          for X, on in ((T1, active1), (Q2, active2))])
             elevation.append(isb_from_rotation(humerus_rotation(q))[1])
-    return np.array(clearances), np.array(kinked), np.degrees(elevation), wrapped, both
+    return np.array(clearances), np.array(kinked), np.degrees(elevation), np.array(axial), wrapped, both
 
 
 MULTILINE_INSIDE = pytest.mark.xfail(strict=True, reason=(
@@ -173,19 +179,20 @@ MULTILINE_INSIDE = pytest.mark.xfail(strict=True, reason=(
     "lies inside V (docs/wrapping.md)"))
 
 
-@pytest.fixture(scope="module", params=["default", "full",
-                                        pytest.param("multiline", marks=[MULTILINE_INSIDE, pytest.mark.slow])])
+@pytest.fixture(scope="module", params=["default", "full", pytest.param("multiline", marks=pytest.mark.slow)])
 def double_cylinder_clearances(request):
     return request.param, _double_cylinder_clearances(request.param)
 
 
-def test_continuous_double_cylinder_path_never_passes_through_either_cylinder(double_cylinder_clearances):
+def test_continuous_double_cylinder_path_never_passes_through_either_cylinder(double_cylinder_clearances, request):
     """Each straight piece, sampled at 2001 points, stays outside the cylinders next to it (the first piece outside
     U, the bridge outside both, the last outside V; with one cylinder active, the piece towards the other one's end
     outside that one too), the radius reduced to the distance of the cylinder's own fixed end (P for U, S for V)
     where that lies inside, as the source's safeguard does; the contact points are not outside their cylinders.
     Up to 140 deg of elevation; above it see the next test."""
-    model_name, (clearance, kinked, elevation, wrapped, both) = double_cylinder_clearances
+    model_name, (clearance, kinked, elevation, _, wrapped, both) = double_cylinder_clearances
+    if model_name == "multiline":
+        request.applymarker(MULTILINE_INSIDE)
     below = elevation <= HIGH_ELEVATION_DEG
     print(f"{model_name}: {clearance.size} line poses: {wrapped} wrapped, {both} over both cylinders, "
           f"{kinked.sum()} kinked; smallest clearance up to {HIGH_ELEVATION_DEG:g} deg {clearance[below].min():.2e} m, "
@@ -200,8 +207,22 @@ def test_continuous_double_cylinder_path_never_passes_through_either_cylinder(do
     "radius safeguard) and the clearance test accepts it, so the last piece passes up to 16 mm inside V "
     "(docs/wrapping.md)"))
 def test_continuous_double_cylinder_path_above_140_deg(double_cylinder_clearances):
-    _, (clearance, _, elevation, _, _) = double_cylinder_clearances
+    _, (clearance, _, elevation, _, _, _) = double_cylinder_clearances
     assert clearance[elevation > HIGH_ELEVATION_DEG].min() >= -TOUCH
+
+
+def test_where_a_path_passes_inside_a_cylinder_its_bridge_lies_beyond_the_joint(double_cylinder_clearances):
+    """Where a continuous path passes inside a cylinder (the poses of the xfail above), U's exit G and V's entry H
+    lie beyond the GH centre along V's axis, on the side away from the insertion: in the humerus cylinder's
+    infinite extension past the joint, not along the humeral shaft (docs/wrapping.md)."""
+    model_name, (clearance, _, elevation, axial, _, _) = double_cylinder_clearances
+    inside = clearance < -TOUCH
+    g, h = 1e3 * axial[inside, 0], 1e3 * axial[inside, 1]
+    print(f"{model_name}: {inside.sum()} line poses inside, elevation {elevation[inside].min():.0f}-"
+          f"{elevation[inside].max():.0f} deg; G at {np.nanmin(g):.0f} to {np.nanmax(g):.0f} mm, H at "
+          f"{np.nanmin(h):.0f} to {np.nanmax(h):.0f} mm from the GH centre")
+    assert inside.any()
+    assert np.nanmax(axial[inside]) < 0.0
 
 
 @pytest.mark.parametrize("model_name", ["default", "full"])
