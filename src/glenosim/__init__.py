@@ -15,14 +15,16 @@ The model geometry shipped with the package is derived from the EPFL shoulder mo
 (Sarshari et al. 2021, Sci Rep 11:20806; Ingram 2015, EPFL thesis).
 
 Importing glenosim points numba's compiled cache at a per-user folder (:mod:`glenosim._native.cache`) unless
-``NUMBA_CACHE_DIR`` is set.  The names below load on first use, so that ``import glenosim`` stays quick.
+``NUMBA_CACHE_DIR`` is set, and has numba compile at optimization level 1 unless ``NUMBA_OPT`` is set.  The names
+below load on first use, so that ``import glenosim`` stays quick.
 """
 
 from typing import TYPE_CHECKING
 
-from glenosim._native.cache import configure_cache
+from glenosim._native.cache import configure_cache, configure_optimization
 from glenosim._version import __version__ as __version__
 
+configure_optimization()  # first: the cache folder's key names the level
 configure_cache()
 
 _API = {

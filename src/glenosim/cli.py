@@ -263,9 +263,10 @@ def build_parser() -> argparse.ArgumentParser:
     cache = sub.add_parser("cache", help="where the compiled numerical core is cached, and how to clear it",
                            description="glenosim compiles its numerical core on the first run (3-5 minutes) "
                                        "and caches it in a per-user folder that survives reinstalls: "
-                                       "$NUMBA_CACHE_DIR if set, else ~/.cache/glenosim/numba/<sources> on Linux "
+                                       "$NUMBA_CACHE_DIR if set, else ~/.cache/glenosim/numba/<key> on Linux "
                                        "($XDG_CACHE_HOME respected), ~/Library/Caches/glenosim/numba on macOS, "
-                                       "%LOCALAPPDATA%\\glenosim\\Cache\\numba on Windows.")
+                                       "%LOCALAPPDATA%\\glenosim\\Cache\\numba on Windows; <key> names the "
+                                       "sources and numba's optimization level (NUMBA_OPT, 1 unless set).")
     cache.add_argument("--clear", action="store_true", help="remove the cache (the next run compiles again)")
     cache.set_defaults(func=_cmd_cache)
 

@@ -178,6 +178,18 @@ def test_the_cache_lives_in_a_per_user_folder_unless_the_user_chose_one(tmp_path
     assert _python(code, env | {"NUMBA_CACHE_DIR": str(tmp_path / "mine")}) == str(tmp_path / "mine")
 
 
+def test_glenosim_compiles_at_optimization_level_1_unless_the_user_chose_one(tmp_path):
+    """Level 1 compiles faster and runs as fast (docs/performance.md); a level the user sets is kept, numba's
+    configuration follows even when numba was imported first, and each level has its own cache folder."""
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_OPT", "NUMBA_CACHE_DIR")}
+    env |= {"XDG_CACHE_HOME": str(tmp_path)}
+    code = "import glenosim, numba; print(int(numba.config.OPT), numba.config.CACHE_DIR)"
+    level, folder = _python(code, env).split()
+    chosen, chosen_folder = _python(code, env | {"NUMBA_OPT": "3"}).split()
+    assert (level, chosen) == ("1", "3") and folder != chosen_folder
+    assert _python("import numba, glenosim; print(int(numba.config.OPT))", env) == "1"
+
+
 def test_each_version_of_the_sources_has_its_own_cache_folder(tmp_path):
     """numba checks only a cached function's own file: code inlined from another module may be stale, and an index
     written before a module moved names types that no longer import.  A folder per version of the sources."""

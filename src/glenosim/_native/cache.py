@@ -15,6 +15,8 @@ cached function on the content of its source file, so a reinstall of the same co
   keep one folder across edits (numba's own, per-file invalidation).
 * :func:`configure_cache` sets ``NUMBA_CACHE_DIR`` to it; ``glenosim/__init__.py`` calls it before any glenosim
   module imports numba.  Removing the folder (``glenosim cache --clear``) only costs one recompilation.
+* :func:`configure_optimization` has numba compile at LLVM optimization level :data:`OPTIMIZATION_LEVEL` unless
+  the user chose one (``NUMBA_OPT``); the level is part of the folder's key, so each level has its own cache.
 * :data:`COMPILES` counts the seconds numba spends compiling (not loading from the cache), from numba's
   ``numba:compile`` events, so that a run can report its compile time apart from its own wall time; with
   :meth:`CompileClock.show_notice` it also keeps a one-line notice with the elapsed time on the terminal while a
@@ -30,6 +32,12 @@ import time
 from pathlib import Path
 
 NOTICE = "compiling the numerical core (first run only, 3-5 minutes)"
+OPTIMIZATION_LEVEL = "1"
+"""numba's ``NUMBA_OPT`` for glenosim's kernels unless the user set one.  At level 1 the first ``glenosim run``
+compiles in four fifths of the time it takes at numba's default level 3 (206 s against 262 s, empty cache, idle
+2-core machine, 18 Dec 2026) and the runs are as fast: the paper's motion, same-run pairs, level 1 over level 3
+median 0.98-1.01 for FF+FB at 0.01 s on one and two threads, with the stability cone, on the multi-line model
+and FF at 1e-3 s."""
 
 
 def user_cache_root() -> Path:
@@ -45,9 +53,10 @@ def user_cache_root() -> Path:
 
 def layout_key(package: Path | None = None) -> str:
     """12 hex digits naming the sources of ``package`` (default: glenosim's own folder): the relative path and the
-    bytes of every source file, and numba's version."""
+    bytes of every source file, numba's version and the optimization level it compiles at (``NUMBA_OPT``)."""
     package = package or Path(__file__).resolve().parents[1]
     digest = hashlib.sha256(importlib.metadata.version("numba").encode())
+    digest.update(b"NUMBA_OPT=" + os.environ.get("NUMBA_OPT", "3").encode() + b"\0")
     for path in sorted(package.rglob("*.py")):
         digest.update(path.relative_to(package).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()[:12]
@@ -76,6 +85,19 @@ def configure_cache() -> None:
     config = sys.modules.get("numba.core.config")
     if config is not None and not config.CACHE_DIR:
         config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
+
+
+def configure_optimization() -> None:
+    """Have numba compile at :data:`OPTIMIZATION_LEVEL` unless the user set ``NUMBA_OPT``.
+
+    The level holds for the whole process, the user's own numba functions included, and for the processes it
+    starts (sweep workers); if numba was imported before glenosim its configuration is updated too."""
+    if "NUMBA_OPT" in os.environ:
+        return
+    os.environ["NUMBA_OPT"] = OPTIMIZATION_LEVEL
+    config = sys.modules.get("numba.core.config")
+    if config is not None:
+        config.OPT = type(config.OPT)(int(OPTIMIZATION_LEVEL))
 
 
 def _home_short(path: Path) -> str:
