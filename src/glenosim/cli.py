@@ -267,7 +267,11 @@ def build_parser() -> argparse.ArgumentParser:
                                        "($XDG_CACHE_HOME respected), ~/Library/Caches/glenosim/numba on macOS, "
                                        "%LOCALAPPDATA%\\glenosim\\Cache\\numba on Windows; <key> names the "
                                        "sources and numba's optimization level (NUMBA_OPT, 1 unless set).")
-    cache.add_argument("--clear", action="store_true", help="remove the cache (the next run compiles again)")
+    cache_action = cache.add_mutually_exclusive_group()
+    cache_action.add_argument("--clear", action="store_true",
+                              help="remove the cache, all versions (the next run compiles again)")
+    cache_action.add_argument("--prune", action="store_true",
+                              help="remove the folders of other versions and optimization levels, keep this one's")
     cache.set_defaults(func=_cmd_cache)
 
     for name, module, summary in (
@@ -302,23 +306,52 @@ def _fail(text: str, status: int) -> int:
     return status
 
 
+def _count(n: int, noun: str) -> str:
+    """``"1 folder"``, ``"2 folders"``."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
+def _folder_size(folder: Path) -> tuple[int, float]:
+    """(files, MB) under ``folder``."""
+    files = [p for p in folder.rglob("*") if p.is_file()] if folder.is_dir() else []
+    return len(files), sum(p.stat().st_size for p in files) / 1e6
+
+
 def _cmd_cache(args) -> int:
     import shutil
 
     from glenosim._native.cache import cache_folder, default_cache_folder
 
     folder = cache_folder()
-    # glenosim's own folder has one subfolder per version of the sources; the older ones are never read again
-    root = folder.parent if folder == default_cache_folder() else folder
-    files = [p for p in root.rglob("*") if p.is_file()] if root.is_dir() else []
-    size_mb = sum(p.stat().st_size for p in files) / 1e6
+    # glenosim's own folder has one subfolder per version of the sources and optimization level: the others are
+    # read only by other installations (another environment, an older version)
+    own = folder == default_cache_folder()
+    root = folder.parent if own else folder
+    others = sorted(p for p in root.iterdir() if p.is_dir() and p != folder) if own and root.is_dir() else []
     if args.clear:
+        n_files, size_mb = _folder_size(root)
         if root.is_dir():
             shutil.rmtree(root)
-        print(f"removed {root} ({len(files)} files, {size_mb:.1f} MB); the next run compiles again")
-    else:
-        print(f"compiled cache: {folder} ({len(files)} files, {size_mb:.1f} MB in {root}); `glenosim cache --clear` "
-              "removes it, set NUMBA_CACHE_DIR to use another folder")
+        print(f"removed {root} ({_count(n_files, 'file')}, {size_mb:.1f} MB); the next run compiles again")
+        return EXIT_OK
+    if args.prune:
+        if not own:
+            return _fail(f"--prune works on glenosim's own cache folder; NUMBA_CACHE_DIR is set ({folder}): "
+                         "remove what you no longer need there yourself, or use --clear", EXIT_BAD_INPUT)
+        sizes = [_folder_size(p) for p in others]
+        for p in others:
+            shutil.rmtree(p)
+        print(f"removed {_count(len(others), 'folder')} of other versions ({_count(sum(s[0] for s in sizes), 'file')}, "
+              f"{sum(s[1] for s in sizes):.1f} MB) from {root}; kept {folder.name}")
+        return EXIT_OK
+    n_files, size_mb = _folder_size(folder)
+    print(f"compiled cache: {folder} ({_count(n_files, 'file')}, {size_mb:.1f} MB); `glenosim cache --clear` removes "
+          f"{'it and every other version' if own else 'it'}, set NUMBA_CACHE_DIR to use another folder")
+    if others:
+        other_mb = sum(_folder_size(p)[1] for p in others)
+        print(f"  {_count(len(others), 'more folder')} in {root} ({other_mb:.1f} MB): other versions of glenosim or "
+              "other optimization levels (NUMBA_OPT); `glenosim cache --prune` removes them (an installation "
+              "that uses one compiles again)")
     return EXIT_OK
 
 

@@ -17,7 +17,7 @@ import pytest
 from numba import njit
 
 from glenosim import Settings, simulate
-from glenosim._native.cache import COMPILES, NOTICE, CompileClock, cache_folder, layout_key
+from glenosim._native.cache import COMPILES, NOTICE, CompileClock, cache_folder, default_cache_folder, layout_key
 from glenosim.cli import build_parser, main
 from glenosim.model.load import load_model, model_label, shipped_model_path
 from glenosim.plotting import run_figures as figures
@@ -228,9 +228,30 @@ def test_cache_command_shows_and_clears_the_folder(tmp_path, monkeypatch, capsys
     (tmp_path / "numba" / "sub" / "f.nbi").write_bytes(b"x" * 1000)
     assert cache_folder() == tmp_path / "numba"
     assert main(["cache"]) == 0
-    assert f"compiled cache: {tmp_path / 'numba'} (1 files" in capsys.readouterr().out
+    assert f"compiled cache: {tmp_path / 'numba'} (1 file, " in capsys.readouterr().out
     assert main(["cache", "--clear"]) == 0
     assert not (tmp_path / "numba").exists() and "the next run compiles again" in capsys.readouterr().out
+
+
+def test_cache_command_prunes_the_folders_of_other_versions(tmp_path, monkeypatch, capsys):
+    """glenosim's own cache keeps a folder per version of the sources and optimization level; `glenosim cache`
+    says how much the others hold and `--prune` removes them, keeping this version's."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    own = default_cache_folder()
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(own))  # as glenosim's import sets it
+    (own / "sub").mkdir(parents=True)
+    (own / "sub" / "f.nbc").write_bytes(b"x" * 1000)
+    for name in ("0123456789ab", "ba9876543210"):
+        (own.parent / name).mkdir()
+        (own.parent / name / "g.nbc").write_bytes(b"y" * 2_000_000)
+    assert main(["cache"]) == 0
+    assert f"2 more folders in {own.parent} (4.0 MB)" in capsys.readouterr().out
+    assert main(["cache", "--prune"]) == 0
+    assert "removed 2 folders of other versions (2 files, 4.0 MB)" in capsys.readouterr().out
+    assert sorted(own.parent.iterdir()) == [own] and (own / "sub" / "f.nbc").is_file()
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine"))
+    assert main(["cache", "--prune"]) == 2
+    assert "NUMBA_CACHE_DIR is set" in capsys.readouterr().err
 
 
 class _Terminal(io.StringIO):
