@@ -70,7 +70,7 @@ def _cmd_moment_arms(args) -> int:
                                                                args.steps, args.wrapping, overwrite=args.overwrite)
     png_path = plot_moment_arms(Path(args.out) / "moment_arms.png", np.degrees(elev), along.B, model.muscle_names,
                                 model_label(model), args.plane)
-    _print_jumps(along.jumps, "elevation", "deg", np.degrees(1.0), model.wrapping)
+    _print_jumps(along.jumps, "elevation", "deg", np.degrees(1.0), model.wrapping_label)
     print(f"wrote {csv_path}\nwrote {png_path}")
     return 0
 
@@ -91,9 +91,9 @@ def _cmd_paths(args) -> int:
     csv_path, jumps_path, model, along = paths_along_motion(args.model, args.motion, args.out,
                                                             wrapping=args.wrapping, step=args.step)
     png_path = plot_paths(Path(args.out) / "paths.png", along.time, "time (s)", along, model.muscle_names,
-                          f"model '{model.name}', wrapping {model.wrapping}, "
+                          f"model '{model.name}', wrapping {model.wrapping_label}, "
                           f"{'the paper' if args.motion is None else Path(args.motion).name}'s motion")
-    _print_jumps(along.jumps, "t =", "s", 1.0, model.wrapping)
+    _print_jumps(along.jumps, "t =", "s", 1.0, model.wrapping_label)
     print(f"wrote {csv_path}\nwrote {jumps_path}\nwrote {png_path}")
     return 0
 

@@ -109,6 +109,27 @@ def test_paths_writes_csv_png_and_jumps(tmp_path, capsys):
     assert "no jumps" in capsys.readouterr().out
 
 
+def test_a_line_with_its_own_wrapping_mode_is_recorded_and_shown(tmp_path, capsys):
+    import tomllib
+
+    import tomli_w
+
+    from glenosim.model.load import shipped_model_path
+
+    doc = tomllib.loads(shipped_model_path("default").read_text())
+    doc["muscles"]["LAT_DORSI_LUMB"]["wrapping"] = "source"
+    model_path = tmp_path / "lat_source.toml"
+    model_path.write_text(tomli_w.dumps(doc))
+    out = tmp_path / "run"
+    assert main(["run", "--model", str(model_path), "--duration", "0.2", "--no-figures", "--out", str(out)]) in (0, 3)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["settings"]["wrapping"] == "continuous"
+    assert summary["provenance"]["model_wrapping_lines"] == {"LAT_DORSI_LUMB": "source"}
+    capsys.readouterr()
+    assert main(["model", "show", "--model", str(model_path)]) == 0
+    assert "wrapping: continuous (source: LAT_DORSI_LUMB)" in capsys.readouterr().out
+
+
 def test_run_records_wrapping_and_path_jumps(tmp_path):
     out = tmp_path / "run"
     assert main(["run", "--wrapping", "source", "--duration", "2.5", "--no-figures", "--out", str(out)]) == 0

@@ -88,6 +88,8 @@ def _mutations():
          "strictly increasing"),
         ("gh option", setter(["gh_centre"], "floating"), "gh_centre", "fixed_in_thorax"),
         ("wrapping mode", setter(["wrapping"], "smooth"), "wrapping", "continuous"),
+        ("a line's wrapping mode", setter(["muscles", "LAT_DORSI_LUMB", "wrapping"], "sided"),
+         "muscles.LAT_DORSI_LUMB.wrapping", "source"),
         ("insertion not on humerus", setter(sup + ["insertion", "body"], "scapula"), "muscles.SUPRA.insertion.body",
          "humerus"),
     ]
@@ -136,3 +138,17 @@ def test_wrapping_key_selects_the_mode(tmp_path):
     again = model.with_wrapping("continuous")
     assert again.wrapping == "continuous" and set(again.arrays.wrapping.tolist()) == {1}
     assert model.with_wrapping(None) is model
+
+
+def test_a_line_can_have_its_own_wrapping_mode(tmp_path):
+    """A muscle's ``wrapping`` key is part of the model: it holds whatever mode the rest of the model (or
+    ``--wrapping``) takes, and the label names it."""
+    doc = default_doc()
+    doc["muscles"]["LAT_DORSI_LUMB"]["wrapping"] = "source"
+    model = load_model(write(tmp_path, doc))
+    lat = model.muscle_names.index("LAT_DORSI_LUMB")
+    codes = model.arrays.wrapping.tolist()
+    assert codes[lat] == 0 and set(codes[:lat] + codes[lat + 1:]) == {1}
+    assert model.wrapping_label == "continuous (source: LAT_DORSI_LUMB)"
+    everywhere = model.with_wrapping("source")
+    assert set(everywhere.arrays.wrapping.tolist()) == {0} and everywhere.wrapping_label == "source"

@@ -285,3 +285,30 @@ def test_double_cylinder_search_order_changes_no_choice(model_name):
                 compared += 1
     print(f"{model_name}: {compared} wrapped line poses; {below_bound} kinked paths below their bound")
     assert compared > 1000
+
+
+def test_a_line_with_its_own_wrapping_mode_takes_that_modes_path():
+    """LAT_DORSI_LUMB in ``source`` mode inside a ``continuous`` model: its length and moment arms along the paper's
+    motion are those of the all-``source`` model, every other line's those of the all-``continuous`` one (the
+    modes are per line in the kernels)."""
+    from dataclasses import replace
+
+    from glenosim.geometry.monitor import PathGeometry
+    from glenosim.model.load import load_model
+    from glenosim.motion.library import paper_motion
+
+    model = load_model("default")
+    lat = model.muscle_names.index("LAT_DORSI_LUMB")
+    mixed = replace(model, muscles=tuple(replace(m, wrapping="source") if j == lat else m
+                                         for j, m in enumerate(model.muscles)))
+    reference = paper_motion()
+    time = np.linspace(0.0, reference.duration, 145)
+    q = np.array([reference(t)[0] for t in time])
+    along = {name: PathGeometry(m).along(time, q) for name, m in
+             (("mixed", mixed), ("source", model.with_wrapping("source")), ("continuous", model))}
+    others = [j for j in range(model.n_muscles) if j != lat]
+    assert np.array_equal(along["mixed"].length[:, lat], along["source"].length[:, lat])
+    assert np.array_equal(along["mixed"].B[:, :, lat], along["source"].B[:, :, lat])
+    assert np.array_equal(along["mixed"].length[:, others], along["continuous"].length[:, others])
+    assert np.array_equal(along["mixed"].B[:, :, others], along["continuous"].B[:, :, others])
+    assert not np.allclose(along["source"].B[:, 2, lat], along["continuous"].B[:, 2, lat])

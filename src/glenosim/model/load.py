@@ -349,7 +349,7 @@ class _Reader:
                 self.fail(path, "a muscle name of letters, digits and _ starting with a letter (it labels output "
                           "columns)", repr(name))
             self.table(m, path, ("pcsa_m2", "max_force_N", "origin", "insertion"),
-                       ("description", "note", "via_a", "via_b", "obstacle"))
+                       ("description", "note", "via_a", "via_b", "obstacle", "wrapping"))
             origin = self.point(m["origin"], f"{path}.origin", bodies)
             insertion = self.point(m["insertion"], f"{path}.insertion", bodies)
             if insertion.body != "humerus":
@@ -367,6 +367,7 @@ class _Reader:
                 pcsa=self.number(m, "pcsa_m2", path, *PCSA_RANGE_M2, unit="m^2", positive=True),
                 max_force=self.number(m, "max_force_N", path, *FORCE_RANGE_N, unit="N", positive=True),
                 note=self.string(m, "note", path, default=""),
+                wrapping=self.string(m, "wrapping", path, tuple(WRAPPING_CODES)) if "wrapping" in m else None,
             ))
         return tuple(out)
 

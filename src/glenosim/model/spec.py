@@ -61,6 +61,7 @@ class Muscle:
     pcsa: float  # m^2
     max_force: float  # N
     note: str = ""
+    wrapping: str | None = None  # a key of WRAPPING_CODES for this line only; None: the model's mode
 
 
 @dataclass(frozen=True)
@@ -143,8 +144,18 @@ class Model:
     girdle: str = GIRDLE_DRIVEN  # one of GIRDLE_FORMULATIONS
     wrapping: str = "continuous"  # a key of WRAPPING_CODES: how paths choose among an obstacle's branches
 
+    @property
+    def wrapping_label(self) -> str:
+        """The wrapping mode, with the lines that have their own: ``"continuous (source: LAT_DORSI_LUMB)"``."""
+        own = {}
+        for m in self.muscles:
+            if m.wrapping is not None and m.wrapping != self.wrapping:
+                own.setdefault(m.wrapping, []).append(m.name)
+        return self.wrapping + "".join(f" ({mode}: {', '.join(names)})" for mode, names in own.items())
+
     def with_wrapping(self, wrapping: str | None) -> "Model":
-        """This model with another wrapping mode (None: unchanged); the arrays are rebuilt for it."""
+        """This model with another wrapping mode (None: unchanged) for the lines without their own (a muscle's
+        ``wrapping`` key is part of the model and stays); the arrays are rebuilt for it."""
         if wrapping is None or wrapping == self.wrapping:
             return self
         if wrapping not in WRAPPING_CODES:
@@ -196,7 +207,7 @@ class Model:
                     obstacle_centre[j, k] = part.centre
                     obstacle_axis[j, k] = part.axis
                     obstacle_radius[j, k] = part.radius
-        wrapping = np.full(n, WRAPPING_CODES[self.wrapping], dtype=np.int64)
+        wrapping = np.array([WRAPPING_CODES[m.wrapping or self.wrapping] for m in self.muscles], dtype=np.int64)
         return MuscleArrays(
             point_body, point_local, obstacle_type, obstacle_body, obstacle_centre, obstacle_axis, obstacle_radius,
             wrapping,

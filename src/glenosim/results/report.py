@@ -25,7 +25,8 @@ def model_table(model: Model) -> str:
         f"{np.round(np.linalg.eigvalsh(arm.inertia_com), 4).tolist()} kg m^2 about the COM",
         f"GH centre: {model.gh_centre.replace('_', ' ')}; rhythm: {model.rhythm.kind}, girdle moves up to "
         f"{np.degrees(model.rhythm.max_elevation):.0f} deg of elevation; body mass {model.body_mass:.1f} kg",
-        f"girdle formulation: {model.girdle} (see docs/girdle.md)",
+        f"girdle formulation: {model.girdle} (see docs/girdle.md); wrapping: {model.wrapping_label} "
+        "(see docs/wrapping.md)",
         "",
     ]
     rows = []
@@ -136,8 +137,10 @@ def run_table(result) -> str:
     if jumps:
         shown = ", ".join(f"{j['muscle']} at t = {j['time_s']:.4g} s ({j['size_m'] * 1e3:+.1f} mm)" for j in jumps[:5])
         more = f" and {len(jumps) - 5} more (summary.json)" if len(jumps) > 5 else ""
+        lines_own = s.get("provenance", {}).get("model_wrapping_lines", {})
+        own = "".join(f", {name}: {mode}" for name, mode in lines_own.items())
         lines += [f"path_jump: {len(jumps)} muscle path lengths jump (wrapping "
-                  f"{s['settings'].get('wrapping', '?')}): {shown}{more}"]
+                  f"{s['settings'].get('wrapping', '?')}{own}): {shown}{more}"]
     else:
         lines += ["path lengths: no jumps"]
     peaks = {name: value for name, value in s["reserve_peak_Nm"].items() if value}

@@ -92,11 +92,13 @@ def assemble(model, reference, system, settings, t, xs, us, status, message, cou
         message = "; ".join([message] + [text for _, text in flags])
     if jumps:  # a warning: the geometry is the model's, the status stays
         message += (f"; path_jump: {len(jumps)} path-length jumps above {JUMP_THRESHOLD_M * 1e3:g} mm between output "
-                    f"times (wrapping {model.wrapping}), first {jumps[0].text()}")
+                    f"times (wrapping {model.wrapping_label}), first {jumps[0].text()}")
     provenance = {
         "glenosim_version": __version__, "model_name": model.name, "model_label": model_label(model),
         "model_path": model.path,
-        "model_sha256": model.sha256, "motion": motion_name, "motion_sha256": motion_sha256,
+        "model_sha256": model.sha256, "model_wrapping_lines": {m.name: m.wrapping for m in model.muscles
+                                                               if m.wrapping not in (None, model.wrapping)},
+        "motion": motion_name, "motion_sha256": motion_sha256,
         "motion_notes": list(reference.notes),
         "motion_data_sha256": hashlib.sha256(reference.knots.tobytes() + reference.coeffs.tobytes()).hexdigest(),
         "python_version": platform.python_version(), "numpy_version": np.__version__,
