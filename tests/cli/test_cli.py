@@ -127,7 +127,7 @@ def test_a_line_with_its_own_wrapping_mode_is_recorded_and_shown(tmp_path, capsy
     assert summary["provenance"]["model_wrapping_lines"] == {"LAT_DORSI_LUMB": "source"}
     capsys.readouterr()
     assert main(["model", "show", "--model", str(model_path)]) == 0
-    assert "wrapping: continuous (source: LAT_DORSI_LUMB)" in capsys.readouterr().out
+    assert "wrapping: continuous, LAT_DORSI_LUMB: source" in capsys.readouterr().out
 
 
 def test_run_records_wrapping_and_path_jumps(tmp_path):

@@ -149,6 +149,6 @@ def test_a_line_can_have_its_own_wrapping_mode(tmp_path):
     lat = model.muscle_names.index("LAT_DORSI_LUMB")
     codes = model.arrays.wrapping.tolist()
     assert codes[lat] == 0 and set(codes[:lat] + codes[lat + 1:]) == {1}
-    assert model.wrapping_label == "continuous (source: LAT_DORSI_LUMB)"
+    assert model.wrapping_label == "continuous, LAT_DORSI_LUMB: source"
     everywhere = model.with_wrapping("source")
     assert set(everywhere.arrays.wrapping.tolist()) == {0} and everywhere.wrapping_label == "source"

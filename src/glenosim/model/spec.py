@@ -146,12 +146,12 @@ class Model:
 
     @property
     def wrapping_label(self) -> str:
-        """The wrapping mode, with the lines that have their own: ``"continuous (source: LAT_DORSI_LUMB)"``."""
+        """The wrapping mode, with the lines that have their own: ``"continuous, LAT_DORSI_LUMB: source"``."""
         own = {}
         for m in self.muscles:
             if m.wrapping is not None and m.wrapping != self.wrapping:
                 own.setdefault(m.wrapping, []).append(m.name)
-        return self.wrapping + "".join(f" ({mode}: {', '.join(names)})" for mode, names in own.items())
+        return self.wrapping + "".join(f", {', '.join(names)}: {mode}" for mode, names in own.items())
 
     def with_wrapping(self, wrapping: str | None) -> "Model":
         """This model with another wrapping mode (None: unchanged) for the lines without their own (a muscle's
