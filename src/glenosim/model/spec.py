@@ -145,13 +145,17 @@ class Model:
     wrapping: str = "continuous"  # a key of WRAPPING_CODES: how paths choose among an obstacle's branches
 
     @property
+    def wrapping_lines(self) -> dict[str, str]:
+        """The lines whose own ``wrapping`` key differs from the model's mode: name -> mode."""
+        return {m.name: m.wrapping for m in self.muscles if m.wrapping not in (None, self.wrapping)}
+
+    @property
     def wrapping_label(self) -> str:
         """The wrapping mode, with the lines that have their own: ``"continuous, LAT_DORSI_LUMB: source"``."""
-        own = {}
-        for m in self.muscles:
-            if m.wrapping is not None and m.wrapping != self.wrapping:
-                own.setdefault(m.wrapping, []).append(m.name)
-        return self.wrapping + "".join(f", {', '.join(names)}: {mode}" for mode, names in own.items())
+        by_mode = {}
+        for name, mode in self.wrapping_lines.items():
+            by_mode.setdefault(mode, []).append(name)
+        return self.wrapping + "".join(f", {', '.join(names)}: {mode}" for mode, names in by_mode.items())
 
     def with_wrapping(self, wrapping: str | None) -> "Model":
         """This model with another wrapping mode (None: unchanged) for the lines without their own (a muscle's

@@ -96,8 +96,7 @@ def assemble(model, reference, system, settings, t, xs, us, status, message, cou
     provenance = {
         "glenosim_version": __version__, "model_name": model.name, "model_label": model_label(model),
         "model_path": model.path,
-        "model_sha256": model.sha256, "model_wrapping_lines": {m.name: m.wrapping for m in model.muscles
-                                                               if m.wrapping not in (None, model.wrapping)},
+        "model_sha256": model.sha256, "model_wrapping_lines": model.wrapping_lines,
         "motion": motion_name, "motion_sha256": motion_sha256,
         "motion_notes": list(reference.notes),
         "motion_data_sha256": hashlib.sha256(reference.knots.tobytes() + reference.coeffs.tobytes()).hexdigest(),
