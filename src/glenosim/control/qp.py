@@ -607,16 +607,20 @@ def _rows_met(normals, pulls, force0, F):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _stacked_row(B, C, i, j):
-    """Entry (i, j) of the stacked ``[B; C]``."""
-    return B[i, j] if i < N_DOF else C[i - N_DOF, j]
+def _stacked_row(B, normals, pulls, i, j):
+    """Entry (i, j) of the stacked ``[B; C]``, ``C = normals pulls^T`` formed where it is read: the solver reads
+    only the rows of the support and the violated ones."""
+    if i < N_DOF:
+        return B[i, j]
+    k = i - N_DOF
+    return normals[k, 0] * pulls[j, 0] + normals[k, 1] * pulls[j, 1] + normals[k, 2] * pulls[j, 2]
 
 
 # Columns of the stacked solver's scratch (rows: max(n, m, _N_SCRATCH), m = 3 + rows): per dual entry the
 # gradient, its row scale, the Newton right-hand side (then step), the free entries' indices, a projected step,
 # ``base`` and ``mu``; per muscle ``c = Bt^T y`` and a line search's entry and exit t and curvature; per row its
-# right-hand side ``d``; then the blocks: the Jacobian (m x m), the free entries' rows of ``Bt`` gathered (m x n),
-# the rows ``C`` (p x n) and the scratch of the QP without rows (_N_SCRATCH x n).
+# right-hand side ``d``; then the blocks: the Jacobian (m x m), the free entries' rows of ``Bt`` gathered (m x n)
+# and the scratch of the QP without rows (_N_SCRATCH x n).
 _GRAD, _ROW_SCALE, _RHS, _IDX, _PROJECTED, _BASE, _MU, _CJ, _ENTER, _EXIT, _KAPPA, _D = range(12)
 _N_STACKED_COLUMNS = 12
 
@@ -624,11 +628,11 @@ _N_STACKED_COLUMNS = 12
 def stable_work_shape(n_muscles: int, n_rows: int) -> tuple[int, int]:
     """Shape of the scratch :func:`solve_load_sharing_stable` needs for n muscles and that many rows."""
     m = N_DOF + n_rows
-    return max(n_muscles, m, _N_SCRATCH), _N_STACKED_COLUMNS + m + 3 * n_muscles
+    return max(n_muscles, m, _N_SCRATCH), _N_STACKED_COLUMNS + m + 2 * n_muscles
 
 
 @njit(cache=True, error_model="numpy")
-def _newton_stacked(B, C, e, D, d, pulls, normals, weights, lo, hi, F, rho_r, rho_s, shift, prove_infeasible,
+def _newton_stacked(B, e, D, d, pulls, normals, weights, lo, hi, F, rho_r, rho_s, shift, prove_infeasible,
                     stall_rtol, work):
     """Projected semismooth Newton ascent on the dual of the load-sharing QP with rows ``C F >= d``.
 
@@ -642,18 +646,19 @@ def _newton_stacked(B, C, e, D, d, pulls, normals, weights, lo, hi, F, rho_r, rh
     (:func:`_line_maximum_stacked`), stopped where a multiplier reaches zero, or projected onto ``nu >= 0`` if
     that gains more.  Converged when every free entry of the gradient is within :data:`RESIDUAL_RTOL` of its
     row's scale ``|(D, d)_i| + sum_j |Bt_ij F_j|`` plus its reserve or slack term (floored at
-    :data:`ROW_SCALE_FLOOR` of the largest), or below ``stall_rtol`` and no longer decreasing.  Returns
-    (outcome, iterations, gap) as :func:`_newton`, the Farkas gap ``y . (D, d) - sum_j max(lo_j c_j, hi_j c_j)``
-    last.  ``C = normals pulls^T`` (:func:`solve_load_sharing_stable`): ``C F`` is formed as the normals times
-    ``pulls^T F``.  ``work``: scratch of :func:`stable_work_shape`.
+    :data:`ROW_SCALE_FLOOR` of the largest; a met row at zero multiplier is not measured), or below
+    ``stall_rtol`` and no longer decreasing.  Returns (outcome, iterations, gap) as :func:`_newton`, the Farkas
+    gap ``y . (D, d) - sum_j max(lo_j c_j, hi_j c_j)`` last.  ``C = normals pulls^T``
+    (:func:`solve_load_sharing_stable`) is not stored: ``C F`` is formed as the normals times ``pulls^T F``, a row
+    of C where the solver reads it (:func:`_stacked_row`).  ``work``: scratch of :func:`stable_work_shape`.
     """
-    m = N_DOF + C.shape[0]
+    m = N_DOF + normals.shape[0]
     outcome = _NOT_CONVERGED
     it = 0
     previous = np.inf
     gap = 0.0
     while True:
-        n_free, ev, gap, gap_scale = _stacked_gradient(B, C, e, D, d, pulls, normals, weights, lo, hi, F, rho_r,
+        n_free, ev, gap, gap_scale = _stacked_gradient(B, e, D, d, pulls, normals, weights, lo, hi, F, rho_r,
                                                        rho_s, work)
         residual, entering = _stacked_residual(work, m)
         if residual <= RESIDUAL_RTOL or (residual >= previous and residual <= stall_rtol):
@@ -666,20 +671,22 @@ def _newton_stacked(B, C, e, D, d, pulls, normals, weights, lo, hi, F, rho_r, rh
         if it == MAX_STACKED_ITERATIONS:
             break
         it += 1
-        n_free, slope = _stacked_direction(C, e, weights, lo, hi, n_free, entering, rho_r, rho_s, shift, work)
+        n_free, slope = _stacked_direction(B, normals, pulls, e, weights, lo, hi, n_free, entering, rho_r, rho_s,
+                                           shift, work)
         if not slope > 0.0:
             break
-        _stacked_step(C, e, D, d, weights, lo, hi, n_free, slope, ev, rho_r, rho_s, work)
+        _stacked_step(e, D, d, weights, lo, hi, n_free, slope, ev, rho_r, rho_s, work)
     return outcome, it, gap
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _stacked_gradient(B, C, e, D, d, pulls, normals, weights, lo, hi, F, rho_r, rho_s, work):
+def _stacked_gradient(B, e, D, d, pulls, normals, weights, lo, hi, F, rho_r, rho_s, work):
     """The stacked dual at ``y = base + mu`` (:func:`_newton_stacked`): the support (``lam`` and the positive
     ``nu``) gathered into ``idx`` and its rows of ``Bt`` into ``G``, ``F(y)``, ``c = Bt^T y``, the gradient and
-    each row's scale.  Returns (entries in the support, ``e . nu``, the Farkas gap and its round-off scale)."""
+    the scale of each row the residual measures (:func:`_measured`).  Returns (entries in the support, ``e . nu``,
+    the Farkas gap and its round-off scale)."""
     n = weights.shape[0]
-    p = C.shape[0]
+    p = normals.shape[0]
     m = N_DOF + p
     grad, row_scale, idx = work[:m, _GRAD], work[:m, _ROW_SCALE], work[:m, _IDX]
     base, mu = work[:m, _BASE], work[:m, _MU]
@@ -690,7 +697,7 @@ def _stacked_gradient(B, C, e, D, d, pulls, normals, weights, lo, hi, F, rho_r, 
         if i < N_DOF or base[i] + mu[i] > 0.0:
             idx[n_free] = i
             for j in range(n):
-                G[n_free, j] = _stacked_row(B, C, i, j)
+                G[n_free, j] = _stacked_row(B, normals, pulls, i, j)
             n_free += 1
     gap = 0.0
     gap_scale = 0.0
@@ -733,27 +740,38 @@ def _stacked_gradient(B, C, e, D, d, pulls, normals, weights, lo, hi, F, rho_r, 
         pull1 += f * pulls[j, 1]
         pull2 += f * pulls[j, 2]
     for k in range(p):
-        grad[N_DOF + k] -= normals[k, 0] * pull0 + normals[k, 1] * pull1 + normals[k, 2] * pull2
-        size = row_scale[N_DOF + k]
-        for j in range(n):
-            size += abs(C[k, j] * F[j])
-        row_scale[N_DOF + k] = size
+        i = N_DOF + k
+        grad[i] -= normals[k, 0] * pull0 + normals[k, 1] * pull1 + normals[k, 2] * pull2
+        if _measured(i, grad[i], base[i] + mu[i]):
+            size = row_scale[i]
+            for j in range(n):
+                size += abs(_stacked_row(B, normals, pulls, i, j) * F[j])
+            row_scale[i] = size
     return n_free, ev, gap, gap_scale
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
+def _measured(i, grad_i, y_i):
+    """Whether the residual measures entry i of the stacked gradient: a torque row, a row in the support
+    (``nu_i > 0``) or a violated row (gradient > 0); a met row whose multiplier is zero is not."""
+    return i < N_DOF or y_i > 0.0 or grad_i > 0.0
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _stacked_residual(work, m):
-    """The largest free entry of the gradient relative to its row's scale (floored at :data:`ROW_SCALE_FLOOR` of
-    the largest), and the most violated row held at zero (-1: none), from :func:`_stacked_gradient`'s work."""
+    """The largest measured entry of the gradient (:func:`_measured`) relative to its row's scale (floored at
+    :data:`ROW_SCALE_FLOOR` of the largest measured row's), and the most violated row held at zero (-1: none),
+    from :func:`_stacked_gradient`'s work."""
     grad, row_scale, base, mu = work[:m, _GRAD], work[:m, _ROW_SCALE], work[:m, _BASE], work[:m, _MU]
     scale = 0.0
     for i in range(m):
-        scale = max(scale, row_scale[i])
+        if _measured(i, grad[i], base[i] + mu[i]):
+            scale = max(scale, row_scale[i])
     residual = 0.0
     entering = -1
     for i in range(m):
         at_zero = i >= N_DOF and base[i] + mu[i] <= 0.0
-        if not (at_zero and grad[i] <= 0.0):
+        if _measured(i, grad[i], base[i] + mu[i]):
             residual = max(residual, abs(grad[i]) / max(row_scale[i], ROW_SCALE_FLOOR * scale))
         if at_zero and grad[i] > 0.0 and (entering < 0 or grad[i] > grad[entering]):
             entering = i  # of the violated rows at zero multiplier only the most violated enters the step
@@ -761,18 +779,18 @@ def _stacked_residual(work, m):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _stacked_direction(C, e, weights, lo, hi, n_free, entering, rho_r, rho_s, shift, work):
+def _stacked_direction(B, normals, pulls, e, weights, lo, hi, n_free, entering, rho_r, rho_s, shift, work):
     """The Newton direction on the support plus the ``entering`` row (held instead if its step would go
     negative) into the RHS column.  Returns (entries in the step, the dual's slope along it; <= 0: no ascent)."""
     n = weights.shape[0]
-    m = N_DOF + C.shape[0]
+    m = N_DOF + normals.shape[0]
     grad, rhs, idx, cj = work[:m, _GRAD], work[:m, _RHS], work[:m, _IDX], work[:n, _CJ]
     H = work[:m, _N_STACKED_COLUMNS:_N_STACKED_COLUMNS + m]
     G = work[:m, _N_STACKED_COLUMNS + m:_N_STACKED_COLUMNS + m + n]
     if entering >= 0:
         idx[n_free] = entering
         for j in range(n):
-            G[n_free, j] = C[entering - N_DOF, j]
+            G[n_free, j] = _stacked_row(B, normals, pulls, entering, j)
         n_free += 1
     for _ in range(2):
         _stacked_jacobian(G, e, weights, lo, hi, idx, n_free, cj, rho_r, rho_s, shift, H)
@@ -795,12 +813,12 @@ def _stacked_direction(C, e, weights, lo, hi, n_free, entering, rho_r, rho_s, sh
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _stacked_step(C, e, D, d, weights, lo, hi, n_free, slope, ev, rho_r, rho_s, work):
+def _stacked_step(e, D, d, weights, lo, hi, n_free, slope, ev, rho_r, rho_s, work):
     """Move ``y`` along the direction in the RHS column to the dual's maximum on the line
     (:func:`_line_maximum_stacked`), stopped where a multiplier reaches zero, or projected onto ``nu >= 0`` if
     that gains more; ``mu`` is folded into ``base`` unless it is below :data:`REBASE_RATIO` of it."""
     n = weights.shape[0]
-    m = N_DOF + C.shape[0]
+    m = N_DOF + e.shape[0]
     rhs, idx, projected = work[:m, _RHS], work[:m, _IDX], work[:m, _PROJECTED]
     base, mu = work[:m, _BASE], work[:m, _MU]
     G = work[:m, _N_STACKED_COLUMNS + m:_N_STACKED_COLUMNS + m + n]
@@ -983,22 +1001,25 @@ def _line_maximum_stacked(G, e, weights, lo, hi, idx, n_free, step, slope, rho_r
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _stacked_rows_into(B, normals, pulls, force0, weights, shift_max, C, d):
-    """The rows ``C = normals pulls^T`` and ``d = -normals force0`` into C and d; returns the hard phase's shift,
-    ``min(shift_max, HARD_SHIFT_RTOL * trace)`` (``trace`` that of the stacked ``[B; C] W^-1 [B; C]^T / 2``)."""
-    n = weights.shape[0]
+def _stacked_targets_into(B, normals, pulls, force0, weights, shift_max, d):
+    """The rows' right-hand sides ``d = -normals force0`` into d; returns the hard phase's shift,
+    ``min(shift_max, HARD_SHIFT_RTOL * trace)``, ``trace`` that of the stacked ``[B; C] W^-1 [B; C]^T / 2``:
+    column j of C has the squared norm ``u_j^T (N^T N) u_j`` (``u_j`` the pull of muscle j, N the normals)."""
+    m00 = m01 = m02 = m11 = m12 = m22 = 0.0
     for k in range(normals.shape[0]):
         n0, n1, n2 = normals[k, 0], normals[k, 1], normals[k, 2]
         d[k] = -(n0 * force0[0] + n1 * force0[1] + n2 * force0[2])
-        for j in range(n):
-            C[k, j] = n0 * pulls[j, 0] + n1 * pulls[j, 1] + n2 * pulls[j, 2]
+        m00 += n0 * n0
+        m01 += n0 * n1
+        m02 += n0 * n2
+        m11 += n1 * n1
+        m12 += n1 * n2
+        m22 += n2 * n2
     trace = 0.0
-    for j in range(n):
-        column = 0.0
-        for i in range(N_DOF + normals.shape[0]):
-            entry = _stacked_row(B, C, i, j)
-            column += entry * entry
-        trace += column * 0.5 / weights[j]
+    for j in range(weights.shape[0]):
+        u0, u1, u2 = pulls[j, 0], pulls[j, 1], pulls[j, 2]
+        rows = m00 * u0 * u0 + m11 * u1 * u1 + m22 * u2 * u2 + 2.0 * (m01 * u0 * u1 + m02 * u0 * u2 + m12 * u1 * u2)
+        trace += (B[0, j] ** 2 + B[1, j] ** 2 + B[2, j] ** 2 + rows) * 0.5 / weights[j]
     return min(shift_max, HARD_SHIFT_RTOL * trace) if trace > 0.0 else shift_max
 
 
@@ -1018,7 +1039,7 @@ def solve_load_sharing_stable(B, D, weights, lo, hi, reserve_weight, normals, pu
     and reserves; ``work`` scratch of :func:`stable_work_shape` (nothing is allocated).
 
     The problem without the rows is solved first (:func:`solve_load_sharing`); if its forces meet the rows it is
-    the answer (``nu = 0``), and ``C`` is never formed.  Otherwise the dual is extended by one multiplier
+    the answer (``nu = 0``).  Otherwise the dual is extended by one multiplier
     ``nu_k >= 0`` per row (:func:`_newton_stacked`), in the same two phases: muscles alone (status ``QP_OK``,
     reserves and slack zero, or a Farkas proof that muscles cannot meet equality and rows together), then
     reserves and slack.  Returns (status, iterations, slack): the codes of :func:`solve_load_sharing`, with
@@ -1027,27 +1048,27 @@ def solve_load_sharing_stable(B, D, weights, lo, hi, reserve_weight, normals, pu
     p = normals.shape[0]
     n = weights.shape[0]
     m = N_DOF + p
-    c_block = _N_STACKED_COLUMNS + m + n  # the first column of C, after the Jacobian and the gathered rows
+    plain = _N_STACKED_COLUMNS + m + n  # the plain QP's scratch, after the Jacobian and the gathered rows
     lam[:] = 0.0
     status, iters = _solve_load_sharing(B, D, weights, lo, hi, reserve_weight, lam, F_out, reserve_out,
-                                        work[:_N_SCRATCH, c_block + n:c_block + 2 * n])
+                                        work[:_N_SCRATCH, plain:plain + n])
     nu[:] = 0.0
     if status == QP_BAD_INPUT:
         return status, iters, np.nan
     if status != QP_MAX_ITER and _rows_met(normals, pulls, force0, F_out):
         return status, iters, 0.0
-    C, d = work[:p, c_block:c_block + n], work[:p, _D]
+    d = work[:p, _D]
     base, mu = work[:m, _BASE], work[:m, _MU]
     rho_r = 0.5 / reserve_weight
     rho_s = 0.5 / stability_weight
-    shift = _stacked_rows_into(B, normals, pulls, force0, weights, min(rho_r, rho_s), C, d)
+    shift = _stacked_targets_into(B, normals, pulls, force0, weights, min(rho_r, rho_s), d)
     outcome = _NOT_CONVERGED
     iters_hard = 0
     for i in range(m):
         base[i] = lam[i] if i < N_DOF else 0.0
         mu[i] = 0.0
     if status == QP_OK:
-        outcome, iters_hard, _ = _newton_stacked(B, C, e, D, d, pulls, normals, weights, lo, hi, F_out, 0.0, 0.0,
+        outcome, iters_hard, _ = _newton_stacked(B, e, D, d, pulls, normals, weights, lo, hi, F_out, 0.0, 0.0,
                                                  shift, True, HARD_STALL_RTOL, work)
         if outcome == _CONVERGED:
             for i in range(N_DOF):
@@ -1059,7 +1080,7 @@ def solve_load_sharing_stable(B, D, weights, lo, hi, reserve_weight, normals, pu
         for i in range(m):
             base[i] = lam[i] if i < N_DOF else 0.0
             mu[i] = 0.0
-    outcome_reserve, iters_reserve, _ = _newton_stacked(B, C, e, D, d, pulls, normals, weights, lo, hi,
+    outcome_reserve, iters_reserve, _ = _newton_stacked(B, e, D, d, pulls, normals, weights, lo, hi,
                                                         F_out, rho_r, rho_s, SLACK_SHIFT_RATIO * shift, False,
                                                         HARD_STALL_RTOL, work)
     for i in range(N_DOF):
