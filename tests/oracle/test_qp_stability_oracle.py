@@ -119,8 +119,9 @@ def _assert_kkt(B, D, weights, lo, hi, C, d, e, res, reserve_weight, stability_w
 
 def test_stable_qp_matches_clarabel_and_kkt():
     """300 problems: forces within 1e-6 N of clarabel's (on the hard QP when ours met it, else on the QP with
-    reserves and slack), KKT; every kind of outcome occurs."""
-    outcomes = {"inactive": 0, "active": 0, "reserves": 0, "unstable": 0}
+    reserves and slack), KKT; every kind of outcome occurs, among them answers with one binding facet (the
+    one-facet path) and with several (the stacked solver)."""
+    outcomes = {"inactive": 0, "one facet": 0, "several facets": 0, "reserves": 0, "unstable": 0}
     for kind, B, D, weights, lo, hi, normals, pulls, f0, e in _problems(seed=11):
         C, d = normals @ pulls.T, -normals @ f0
         res = load_sharing_stable(B, D, weights, lo, hi, normals, pulls, f0, e,
@@ -129,7 +130,8 @@ def test_stable_qp_matches_clarabel_and_kkt():
         _assert_kkt(B, D, weights, lo, hi, C, d, e, res, ORACLE_RESERVE_WEIGHT, ORACLE_STABILITY_WEIGHT)
         if res.status == QP_OK:
             oracle = _oracle(B, D, weights, lo, hi, C, d, e)
-            outcomes["active" if np.any(res.row_multipliers > 0.0) else "inactive"] += 1
+            binding = int(np.sum(res.row_multipliers > 0.0))
+            outcomes[("inactive", "one facet")[binding] if binding < 2 else "several facets"] += 1
         else:
             oracle = _oracle(B, D, weights, lo, hi, C, d, e, ORACLE_RESERVE_WEIGHT, ORACLE_STABILITY_WEIGHT)
             outcomes["unstable" if res.unstable else "reserves"] += 1
@@ -138,6 +140,34 @@ def test_stable_qp_matches_clarabel_and_kkt():
         if kind in (0, 1):
             assert res.status == QP_OK, "a load reachable inside the cone needs neither reserves nor slack"
     assert min(outcomes.values()) >= 0.05 * N_PROBLEMS, outcomes
+
+
+def test_one_facet_kernel_solves_the_problems_with_one_binding_facet():
+    """Where the answer (matched to clarabel above) has exactly one binding facet k, the four-row kernel with row k
+    held as an equality, started from the multipliers of the QP without rows, converges to the same forces and to
+    that facet's multiplier; the stacked solver's own answer is the reference."""
+    from glenosim.control.qp import HARD_SHIFT_RTOL, _newton_facet
+
+    checked = 0
+    for _, B, D, weights, lo, hi, normals, pulls, f0, e in _problems(seed=11):
+        res = load_sharing_stable(B, D, weights, lo, hi, normals, pulls, f0, e)
+        binding = np.flatnonzero(res.row_multipliers > 0.0)
+        if res.status != QP_OK or binding.size != 1:
+            continue
+        k = binding[0]
+        plain = load_sharing(B, D, weights, lo, hi)
+        scratch = np.zeros((5, weights.size))
+        scratch[0] = 0.5 / weights
+        c = normals[k] @ pulls.T
+        trace = ((B**2).sum(axis=0) + ((normals @ pulls.T) ** 2).sum(axis=0)) @ (0.5 / weights)
+        F = np.empty(weights.size)
+        converged, _, y = _newton_facet(B, c, D, -normals[k] @ f0, weights, lo, hi, plain.multipliers, F, scratch,
+                                        HARD_SHIFT_RTOL * trace)
+        assert converged
+        np.testing.assert_allclose(F, res.forces, rtol=0.0, atol=FORCE_TOL)
+        assert y[3] == pytest.approx(res.row_multipliers[k], rel=1e-6)
+        checked += 1
+    assert checked >= 0.05 * N_PROBLEMS, checked
 
 
 def test_infeasible_is_proven_and_flagged():
@@ -153,7 +183,9 @@ def test_infeasible_is_proven_and_flagged():
         assert _oracle(B, D, weights, lo, hi, C, d, e) is None
         assert (res.status & ~QP_UNSTABLE) in RESERVE_STATUSES
         proven += (res.status & ~QP_UNSTABLE) == QP_RESERVES_USED
-        misses = np.any(C @ res.forces - d < -1e-12 * (np.abs(d) + np.abs(C * res.forces).sum(axis=1)))
+        f = f0 + pulls.T @ res.forces  # a row is met to the round-off bound of forming normals_k . f
+        bound = np.abs(normals) @ (np.abs(f0) + np.abs(pulls.T * res.forces).sum(axis=1))
+        misses = np.any(normals @ f < -1e-12 * bound)
         assert res.unstable == misses
         assert np.all(np.isfinite(res.forces)) and np.isfinite(res.slack)
     assert needed >= 0.2 * N_PROBLEMS and proven >= 0.8 * needed, (needed, proven)

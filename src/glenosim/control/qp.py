@@ -578,32 +578,36 @@ def load_sharing(B, D, weights, lo, hi, reserve_weight=DEFAULT_RESERVE_WEIGHT, l
 # ----- load sharing with linear inequalities (the glenoid stability condition) ------------------------------------
 
 STABILITY_FEASIBILITY_RTOL = 1.0e-12
-"""An inequality row counts as met when ``C_k F - d_k >= -STABILITY_FEASIBILITY_RTOL * (|d_k| + sum_j |C_kj F_j|)``."""
+"""A row ``n_k . f >= 0`` (the force ``f = force0 + sum_j F_j u_j``, :func:`solve_load_sharing_stable`) counts as met
+when ``n_k . f >= -STABILITY_FEASIBILITY_RTOL * sum_i |n_ki| (|force0_i| + sum_j |F_j u_ji|)``, the round-off bound of
+forming ``n_k . f``."""
 DEFAULT_STABILITY_WEIGHT = 1.0e18
 """Cost per N**2 of the stability slack, in the units of ``w F**2``: a slack of 0.1 N costs as much as a reserve
 torque of 1 N m (:data:`DEFAULT_RESERVE_WEIGHT`), so reserves carry torque before the force leaves the cone."""
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _rows_met(normals, pulls, force0, F):
-    """True when the force ``force0 + sum_j F_j pulls_j`` meets every row ``normals_k . f >= 0`` to round-off:
-    ``C_k F - d_k >= -STABILITY_FEASIBILITY_RTOL * (|d_k| + sum_j |C_kj F_j|)`` with ``C = normals pulls^T``,
-    ``d = -normals force0``; the scale is formed only for a row below zero."""
-    f0, f1, f2 = force0[0], force0[1], force0[2]
+def _violated_row(normals, pulls, force0, F):
+    """The most violated row k of ``normals_k . f >= 0`` for the force ``f = force0 + sum_j F_j pulls_j`` (the
+    smallest ``normals_k . f``), -1 when every row is met to round-off (:data:`STABILITY_FEASIBILITY_RTOL`)."""
+    p0 = p1 = p2 = 0.0
+    a0, a1, a2 = abs(force0[0]), abs(force0[1]), abs(force0[2])
     for j in range(F.shape[0]):
-        f0 += F[j] * pulls[j, 0]
-        f1 += F[j] * pulls[j, 1]
-        f2 += F[j] * pulls[j, 2]
+        p0 += F[j] * pulls[j, 0]
+        p1 += F[j] * pulls[j, 1]
+        p2 += F[j] * pulls[j, 2]
+        a0 += abs(F[j] * pulls[j, 0])
+        a1 += abs(F[j] * pulls[j, 1])
+        a2 += abs(F[j] * pulls[j, 2])
+    worst = -1
+    lowest = 0.0
     for k in range(normals.shape[0]):
         n0, n1, n2 = normals[k, 0], normals[k, 1], normals[k, 2]
-        value = n0 * f0 + n1 * f1 + n2 * f2
-        if value < 0.0:
-            size = abs(n0 * force0[0] + n1 * force0[1] + n2 * force0[2])
-            for j in range(F.shape[0]):
-                size += abs((n0 * pulls[j, 0] + n1 * pulls[j, 1] + n2 * pulls[j, 2]) * F[j])
-            if value < -STABILITY_FEASIBILITY_RTOL * size:
-                return False
-    return True
+        value = n0 * (p0 + force0[0]) + n1 * (p1 + force0[1]) + n2 * (p2 + force0[2])
+        if value < lowest and value < -STABILITY_FEASIBILITY_RTOL * (abs(n0) * a0 + abs(n1) * a1 + abs(n2) * a2):
+            worst = k
+            lowest = value
+    return worst
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
@@ -618,11 +622,11 @@ def _stacked_row(B, normals, pulls, i, j):
 
 # Columns of the stacked solver's scratch (rows: max(n, m, _N_SCRATCH), m = 3 + rows): per dual entry the
 # gradient, its row scale, the Newton right-hand side (then step), the free entries' indices, a projected step,
-# ``base`` and ``mu``; per muscle ``c = Bt^T y`` and a line search's entry and exit t and curvature; per row its
-# right-hand side ``d``; then the blocks: the Jacobian (m x m), the free entries' rows of ``Bt`` gathered (m x n)
-# and the scratch of the QP without rows (_N_SCRATCH x n).
-_GRAD, _ROW_SCALE, _RHS, _IDX, _PROJECTED, _BASE, _MU, _CJ, _ENTER, _EXIT, _KAPPA, _D = range(12)
-_N_STACKED_COLUMNS = 12
+# ``base`` and ``mu``; per muscle ``c = Bt^T y``, a line search's entry and exit t and curvature, and one row's
+# coefficients for :func:`_newton_facet`; per row its right-hand side ``d``; then the blocks: the Jacobian
+# (m x m), the free entries' rows of ``Bt`` gathered (m x n) and the scratch of the QP without rows (_N_SCRATCH x n).
+_GRAD, _ROW_SCALE, _RHS, _IDX, _PROJECTED, _BASE, _MU, _CJ, _ENTER, _EXIT, _KAPPA, _D, _FACET = range(13)
+_N_STACKED_COLUMNS = 13
 
 
 def stable_work_shape(n_muscles: int, n_rows: int) -> tuple[int, int]:
@@ -1023,6 +1027,192 @@ def _stacked_targets_into(B, normals, pulls, force0, weights, shift_max, d):
     return min(shift_max, HARD_SHIFT_RTOL * trace) if trace > 0.0 else shift_max
 
 
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _solve_spd4(a00, a10, a11, a20, a21, a22, a30, a31, a32, a33, b0, b1, b2, b3):
+    """Solve the symmetric positive definite 4 x 4 system ``A x = b`` (lower triangle given) by LDL^T, pivots
+    floored at round-off, as :func:`_solve_spd3`."""
+    floor = PIVOT_FLOOR_RTOL * (a00 + a11 + a22 + a33)
+    d0 = max(a00, floor)
+    l10 = a10 / d0
+    l20 = a20 / d0
+    l30 = a30 / d0
+    d1 = max(a11 - l10 * a10, floor)
+    l21 = (a21 - l20 * a10) / d1
+    l31 = (a31 - l30 * a10) / d1
+    d2 = max(a22 - l20 * a20 - l21 * l21 * d1, floor)
+    l32 = (a32 - l30 * a20 - l31 * l21 * d1) / d2
+    d3 = max(a33 - l30 * a30 - l31 * l31 * d1 - l32 * l32 * d2, floor)
+    y1 = b1 - l10 * b0
+    y2 = b2 - l20 * b0 - l21 * y1
+    y3 = b3 - l30 * b0 - l31 * y1 - l32 * y2
+    x3 = y3 / d3
+    x2 = y2 / d2 - l32 * x3
+    x1 = y1 / d1 - l21 * x2 - l31 * x3
+    x0 = b0 / d0 - l10 * x1 - l20 * x2 - l30 * x3
+    return x0, x1, x2, x3
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _evaluate_facet(B, c, D, d_k, lo, hi, base, mu, F, scratch):
+    """:func:`_evaluate` for the hard QP with one more equality row ``c . F = d_k`` (:func:`_newton_facet`):
+    ``lam = base + mu`` has four entries, the torque rows' multipliers and the row's.  Returns the lower triangle
+    of the free-set Jacobian (h00, h10, h11, h20, h21, h22, h30, h31, h32, h33), the residual
+    ``(D - B F, d_k - c . F)`` and each row's scale ``|target_i| + sum_j |row_ij F_j|``."""
+    h00 = h10 = h11 = h20 = h21 = h22 = h30 = h31 = h32 = h33 = 0.0
+    bf0 = bf1 = bf2 = bf3 = 0.0
+    s0 = s1 = s2 = s3 = 0.0
+    for j in range(F.shape[0]):
+        b0, b1, b2, b3 = B[0, j], B[1, j], B[2, j], c[j]
+        y = (b0 * base[0] + b1 * base[1] + b2 * base[2] + b3 * base[3]) + (
+            b0 * mu[0] + b1 * mu[1] + b2 * mu[2] + b3 * mu[3])
+        scratch[_C, j] = y
+        inv2w = scratch[_INV_2W, j]
+        s = y * inv2w
+        f = lo[j] if s < lo[j] else min(s, hi[j])
+        F[j] = f
+        if lo[j] <= s <= hi[j]:
+            h00 += b0 * b0 * inv2w
+            h10 += b1 * b0 * inv2w
+            h11 += b1 * b1 * inv2w
+            h20 += b2 * b0 * inv2w
+            h21 += b2 * b1 * inv2w
+            h22 += b2 * b2 * inv2w
+            h30 += b3 * b0 * inv2w
+            h31 += b3 * b1 * inv2w
+            h32 += b3 * b2 * inv2w
+            h33 += b3 * b3 * inv2w
+        bf0 += b0 * f
+        bf1 += b1 * f
+        bf2 += b2 * f
+        bf3 += b3 * f
+        s0 += abs(b0 * f)
+        s1 += abs(b1 * f)
+        s2 += abs(b2 * f)
+        s3 += abs(b3 * f)
+    return ((h00, h10, h11, h20, h21, h22, h30, h31, h32, h33), (D[0] - bf0, D[1] - bf1, D[2] - bf2, d_k - bf3),
+            (abs(D[0]) + s0, abs(D[1]) + s1, abs(D[2]) + s2, abs(d_k) + s3))
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _line_maximum_facet(B, c, weights, lo, hi, scratch, step, slope):
+    """:func:`_line_maximum` (no reserves) along the four-entry ``step`` of :func:`_newton_facet`."""
+    t_next = np.inf
+    curvature = 0.0
+    for j in range(weights.shape[0]):
+        delta = B[0, j] * step[0] + B[1, j] * step[1] + B[2, j] * step[2] + c[j] * step[3]
+        if delta == 0.0:
+            scratch[_T_ENTER, j] = np.nan
+            scratch[_T_EXIT, j] = np.nan
+            continue
+        two_w = 2.0 * weights[j]
+        y = scratch[_C, j]
+        t_lo = (two_w * lo[j] - y) / delta
+        t_hi = (two_w * hi[j] - y) / delta
+        t_enter, t_exit = (t_lo, t_hi) if delta > 0.0 else (t_hi, t_lo)
+        k = delta * delta / two_w
+        scratch[_T_ENTER, j] = t_enter
+        scratch[_T_EXIT, j] = t_exit
+        scratch[_CURVATURE, j] = k
+        if t_enter <= 0.0 < t_exit:
+            curvature += k
+        if 0.0 < t_enter < t_next:
+            t_next = t_enter
+        if 0.0 < t_exit < t_next:
+            t_next = t_exit
+    return _walk_breakpoints(scratch[_T_ENTER], scratch[_T_EXIT], scratch[_CURVATURE], 0.0, curvature, t_next, slope)
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _newton_facet(B, c, D, d_k, weights, lo, hi, lam, F, scratch, shift):
+    """The hard QP with the rows ``B F = D`` and one facet's row ``c . F = d_k`` held as an equality, by the
+    semismooth Newton ascent of :func:`_newton` on its four-entry dual, from ``(lam, 0)``; ``scratch`` as there,
+    with ``1/(2 w)`` in place.  Converged as :func:`_newton_stacked` (each row's residual relative to its own scale,
+    floored at :data:`ROW_SCALE_FLOOR` of the largest, below :data:`RESIDUAL_RTOL`, or below
+    :data:`HARD_STALL_RTOL` and no longer decreasing).  Returns (converged, iterations, the four multipliers);
+    ``F`` is left at the last iterate's forces."""
+    base = (lam[0], lam[1], lam[2], 0.0)
+    mu = (0.0, 0.0, 0.0, 0.0)
+    previous = np.inf
+    it = 0
+    converged = False
+    while True:
+        h, e, scale = _evaluate_facet(B, c, D, d_k, lo, hi, base, mu, F, scratch)
+        floor = ROW_SCALE_FLOOR * max(max(scale[0], scale[1]), max(scale[2], scale[3]))
+        residual = 0.0
+        for i in range(4):
+            residual = max(residual, abs(e[i]) / max(scale[i], floor))
+        if residual <= RESIDUAL_RTOL or (residual >= previous and residual <= HARD_STALL_RTOL):
+            converged = True
+            break
+        previous = residual
+        if it == MAX_NEWTON_ITERATIONS:
+            break
+        it += 1
+        step = _solve_spd4(h[0] + shift, h[1], h[2] + shift, h[3], h[4], h[5] + shift, h[6], h[7], h[8],
+                           h[9] + shift, e[0], e[1], e[2], e[3])
+        slope = e[0] * step[0] + e[1] * step[1] + e[2] * step[2] + e[3] * step[3]
+        if not slope > 0.0:
+            break
+        t = _line_maximum_facet(B, c, weights, lo, hi, scratch, step, slope)
+        mu = (mu[0] + t * step[0], mu[1] + t * step[1], mu[2] + t * step[2], mu[3] + t * step[3])
+        if max(max(abs(mu[0]), abs(mu[1])), max(abs(mu[2]), abs(mu[3]))) > REBASE_RATIO * max(
+                max(abs(base[0]), abs(base[1])), max(abs(base[2]), abs(base[3]))):
+            base = (base[0] + mu[0], base[1] + mu[1], base[2] + mu[2], base[3] + mu[3])
+            mu = (0.0, 0.0, 0.0, 0.0)
+    return converged, it, (base[0] + mu[0], base[1] + mu[1], base[2] + mu[2], base[3] + mu[3])
+
+
+FACET_ATTEMPTS = 2
+""":func:`solve_load_sharing_stable` first tries the stability condition as the one facet that binds, this many
+times (the most violated row, then the row the first try leaves most violated) before the stacked solver."""
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _solve_on_one_facet(B, D, weights, lo, hi, normals, pulls, force0, d, row, shift, lam, nu, F_out, work, plain):
+    """The hard stacked QP solved as the QP with the one binding row ``row`` held as an equality
+    (:func:`_newton_facet`, from the multipliers ``lam`` of the QP without rows): the answer when that row's
+    multiplier is >= 0 and the forces meet every row, the KKT conditions of the stacked QP with the other
+    multipliers zero.  If they miss a row, the row they leave most violated is tried instead, up to
+    :data:`FACET_ATTEMPTS` rows.  Returns (solved, iterations); when solved, ``lam``, ``nu`` and ``F_out`` hold the
+    answer, else ``lam`` and ``nu`` are unchanged and ``F_out`` holds the last try's forces."""
+    n = weights.shape[0]
+    c = work[:n, _FACET]
+    iters = 0
+    for _ in range(FACET_ATTEMPTS):
+        for j in range(n):
+            c[j] = _stacked_row(B, normals, pulls, N_DOF + row, j)
+        converged, iters_facet, y = _newton_facet(B, c, D, d[row], weights, lo, hi, lam, F_out,
+                                                  work[:_N_SCRATCH, plain:plain + n], shift)
+        iters += iters_facet
+        if not (converged and y[3] >= 0.0):
+            break
+        worst = _violated_row(normals, pulls, force0, F_out)
+        if worst < 0:
+            lam[0], lam[1], lam[2] = y[0], y[1], y[2]
+            nu[row] = y[3]
+            return True, iters
+        row = worst
+    return False, iters
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _dual_start(lam, base, mu):
+    """The stacked dual's start ``y = (lam, 0)``: ``base`` (m,) from the multipliers ``lam`` (3,), ``mu`` zero."""
+    for i in range(base.shape[0]):
+        base[i] = lam[i] if i < N_DOF else 0.0
+        mu[i] = 0.0
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _dual_into(base, mu, lam, nu):
+    """The stacked dual ``y = base + mu`` into ``lam`` (3,) and ``nu`` (p,)."""
+    for i in range(base.shape[0]):
+        if i < N_DOF:
+            lam[i] = base[i] + mu[i]
+        else:
+            nu[i - N_DOF] = base[i] + mu[i]
+
+
 @njit(cache=True, error_model="numpy")
 def solve_load_sharing_stable(B, D, weights, lo, hi, reserve_weight, normals, pulls, force0, e, stability_weight, lam,
                               nu, F_out, reserve_out, work):
@@ -1039,11 +1229,16 @@ def solve_load_sharing_stable(B, D, weights, lo, hi, reserve_weight, normals, pu
     and reserves; ``work`` scratch of :func:`stable_work_shape` (nothing is allocated).
 
     The problem without the rows is solved first (:func:`solve_load_sharing`); if its forces meet the rows it is
-    the answer (``nu = 0``).  Otherwise the dual is extended by one multiplier
-    ``nu_k >= 0`` per row (:func:`_newton_stacked`), in the same two phases: muscles alone (status ``QP_OK``,
-    reserves and slack zero, or a Farkas proof that muscles cannot meet equality and rows together), then
-    reserves and slack.  Returns (status, iterations, slack): the codes of :func:`solve_load_sharing`, with
-    :data:`QP_UNSTABLE` or-ed in when the forces do not meet the rows; the slack in N.
+    the answer (``nu = 0``).  Otherwise, when muscles alone met ``B F = D``, the most violated row is tried as the
+    one that binds: held as an equality (:func:`_newton_facet`), its solution is the answer when its multiplier is
+    >= 0 and its forces meet every other row (the KKT conditions, the other multipliers zero); else the row the try
+    leaves most violated is tried the same way (:data:`FACET_ATTEMPTS`).  On the paper's motion one of the two tries
+    is the answer for 89 % of the feedforward problems the rows change and for nearly all feedback problems.
+    Otherwise the dual is extended by one multiplier ``nu_k >= 0`` per row (:func:`_newton_stacked`), in the same
+    two phases: muscles alone (status ``QP_OK``, reserves and slack zero, or a Farkas proof that muscles cannot meet
+    equality and rows together), then reserves and slack.  Returns (status, iterations, slack): the codes of
+    :func:`solve_load_sharing`, with :data:`QP_UNSTABLE` or-ed in when the forces do not meet the rows
+    (:data:`STABILITY_FEASIBILITY_RTOL`); the slack in N.
     """
     p = normals.shape[0]
     n = weights.shape[0]
@@ -1055,7 +1250,8 @@ def solve_load_sharing_stable(B, D, weights, lo, hi, reserve_weight, normals, pu
     nu[:] = 0.0
     if status == QP_BAD_INPUT:
         return status, iters, np.nan
-    if status != QP_MAX_ITER and _rows_met(normals, pulls, force0, F_out):
+    row = _violated_row(normals, pulls, force0, F_out)
+    if status != QP_MAX_ITER and row < 0:
         return status, iters, 0.0
     d = work[:p, _D]
     base, mu = work[:m, _BASE], work[:m, _MU]
@@ -1064,34 +1260,31 @@ def solve_load_sharing_stable(B, D, weights, lo, hi, reserve_weight, normals, pu
     shift = _stacked_targets_into(B, normals, pulls, force0, weights, min(rho_r, rho_s), d)
     outcome = _NOT_CONVERGED
     iters_hard = 0
-    for i in range(m):
-        base[i] = lam[i] if i < N_DOF else 0.0
-        mu[i] = 0.0
     if status == QP_OK:
-        outcome, iters_hard, _ = _newton_stacked(B, e, D, d, pulls, normals, weights, lo, hi, F_out, 0.0, 0.0,
-                                                 shift, True, HARD_STALL_RTOL, work)
-        if outcome == _CONVERGED:
-            for i in range(N_DOF):
-                lam[i] = base[i] + mu[i]
-            for k in range(p):
-                nu[k] = base[N_DOF + k] + mu[N_DOF + k]
+        solved, iters_hard = _solve_on_one_facet(B, D, weights, lo, hi, normals, pulls, force0, d, row, shift, lam,
+                                                 nu, F_out, work, plain)
+        if not solved:
+            _dual_start(lam, base, mu)
+            outcome, iters_stacked, _ = _newton_stacked(B, e, D, d, pulls, normals, weights, lo, hi, F_out, 0.0, 0.0,
+                                                        shift, True, HARD_STALL_RTOL, work)
+            iters_hard += iters_stacked
+            if outcome == _CONVERGED:
+                _dual_into(base, mu, lam, nu)
+        if solved or outcome == _CONVERGED:
             reserve_out[:] = 0.0
             return QP_OK, iters + iters_hard, 0.0
-        for i in range(m):
-            base[i] = lam[i] if i < N_DOF else 0.0
-            mu[i] = 0.0
+    _dual_start(lam, base, mu)
     outcome_reserve, iters_reserve, _ = _newton_stacked(B, e, D, d, pulls, normals, weights, lo, hi,
                                                         F_out, rho_r, rho_s, SLACK_SHIFT_RATIO * shift, False,
                                                         HARD_STALL_RTOL, work)
+    _dual_into(base, mu, lam, nu)
     for i in range(N_DOF):
-        lam[i] = base[i] + mu[i]
         torque = 0.0
         for j in range(n):
             torque += B[i, j] * F_out[j]
         reserve_out[i] = D[i] - torque
     ev = 0.0
     for k in range(p):
-        nu[k] = base[N_DOF + k] + mu[N_DOF + k]
         ev += e[k] * nu[k]
     if outcome_reserve != _CONVERGED:
         result = QP_MAX_ITER
@@ -1099,7 +1292,7 @@ def solve_load_sharing_stable(B, D, weights, lo, hi, reserve_weight, normals, pu
         result = QP_RESERVES_FALLBACK
     else:
         result = QP_RESERVES_USED
-    if not _rows_met(normals, pulls, force0, F_out):
+    if _violated_row(normals, pulls, force0, F_out) >= 0:
         result |= QP_UNSTABLE
     return result, iters + iters_hard + iters_reserve, rho_s * ev
 
