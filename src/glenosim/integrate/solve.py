@@ -123,7 +123,7 @@ def integrate_fixed(
         out_steps = np.arange(n_steps + 1, dtype=np.int64)
     else:
         times = _times("t_eval", t_eval, t0, t_end)
-        out_steps = np.array([_grid_index(f"t_eval[{i}]", t - t0, h) for i, t in enumerate(times)], dtype=np.int64)
+        out_steps = _grid_steps("t_eval", times - t0, h)
     steps_per_sample = 0
     if sample_period is not None:
         steps_per_sample = _grid_index("sample_period", _positive("sample_period", sample_period), h)
@@ -294,11 +294,19 @@ def _positive(label: str, value) -> float:
 
 def _grid_index(label: str, duration: float, h: float) -> int:
     """Number of steps ``h`` in ``duration`` (s), which must be a whole number of steps."""
-    ratio = duration / h
-    index = int(round(ratio))
-    if abs(ratio - index) > GRID_TOLERANCE:
-        raise InputError(label, f"a whole number of steps h = {h} s (from t0)", f"{ratio} steps")
-    return index
+    return int(_grid_steps(label, duration, h)[0])
+
+
+def _grid_steps(label: str, durations, h: float) -> np.ndarray:
+    """Numbers of steps ``h`` in ``durations`` (s, a number or an array), each a whole number of steps; the error
+    names the first entry that is not (``label[i]`` for an array)."""
+    ratio = np.atleast_1d(np.asarray(durations, dtype=np.float64)) / h
+    steps = np.rint(ratio)
+    bad = np.flatnonzero(np.abs(ratio - steps) > GRID_TOLERANCE)
+    if bad.size:
+        where = label if np.ndim(durations) == 0 else f"{label}[{bad[0]}]"
+        raise InputError(where, f"a whole number of steps h = {h} s (from t0)", f"{ratio[bad[0]]} steps")
+    return steps.astype(np.int64)
 
 
 def _times(label: str, t_eval, t0: float, t_end: float) -> np.ndarray:
