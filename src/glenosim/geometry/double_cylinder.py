@@ -54,7 +54,17 @@ def _combine_status(reduced, wrapped):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def double_cylinder_source(P, S, C1, z1, R1, C2, z2, R2):  # noqa: C901 (the source's fixed-point loop, in its order)
+def _wrap_toward(pz1, pp1, rho1, H, C1, u1, R1, P):
+    """U's half of a pass: the wrap from P (split ``pz1, pp1, rho1`` about U's axis ``u1`` through C1) toward H in
+    the sense of R1.  Returns (status, arc, H's split, G: U's exit point, P where U does not wrap)."""
+    split = axial_split(sub(H, C1), u1)
+    status, arc = cylinder_arc(pz1, pp1, rho1, split[0], split[1], split[2], u1, R1)
+    G = add(cylinder_exit(pz1, split[0], split[1], split[2], u1, arc)[0], C1) if st.is_wrapped(status) else P
+    return status, arc, split, G
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def double_cylinder_source(P, S, C1, z1, R1, C2, z2, R2, first=None):  # noqa: C901 (the source's loop, in its order)
     """Double-cylinder wrap on tuples (one frame, m), the ``source`` wrapping mode.
 
     Returns ``(status, length, (q1, t1, q2, t2), (tq1, tt1, tq2, tt2), active1, active2)``: the contact points and
@@ -64,7 +74,8 @@ def double_cylinder_source(P, S, C1, z1, R1, C2, z2, R2):  # noqa: C901 (the sou
     Each pass runs the single-cylinder steps of :func:`~glenosim.geometry.cylinder.cylinder_core` that the
     iteration needs (U's exit point, V's entry point), with the fixed ends split once; the rest of the two wraps is
     completed from the last pass.  A failure is reported as the first of the per-cylinder checks to fail, in the
-    order of the passes (U's input, U's wrap, V's input, V's wrap).
+    order of the passes (U's input, U's wrap, V's input, V's wrap).  ``first``: U's half of the first pass
+    (:func:`_wrap_toward` toward S), when the caller has it already.
     """
     straight = distance(P, S)
     line = unit_or_zero(sub(S, P))
@@ -90,14 +101,15 @@ def double_cylinder_source(P, S, C1, z1, R1, C2, z2, R2):  # noqa: C901 (the sou
     step_before = P  # the previous pass's step of H, for the extrapolation
     have_step = False
     flags_before = (False, False)
-    for _ in range(FIXED_POINT_MAX_PASSES):
+    for passes in range(FIXED_POINT_MAX_PASSES):
         if not all_finite(H):
             return st.NON_FINITE_INPUT, straight, fail_points, fail_tangents, False, False
-        split1 = axial_split(sub(H, C1), u1)
-        s1, arc1 = cylinder_arc(pz1, pp1, rho1, split1[0], split1[1], split1[2], u1, R1)
+        if passes == 0 and first is not None:
+            s1, arc1, split1, G = first
+        else:
+            s1, arc1, split1, G = _wrap_toward(pz1, pp1, rho1, H, C1, u1, R1, P)
         if s1 < 0:
             return s1, straight, fail_points, fail_tangents, False, False
-        G = add(cylinder_exit(pz1, split1[0], split1[1], split1[2], u1, arc1)[0], C1) if st.is_wrapped(s1) else P
         if not all_finite(G):
             return st.NON_FINITE_INPUT, straight, fail_points, fail_tangents, False, False
         if fault2:
@@ -190,6 +202,18 @@ def _pieces_clear(P, S, points, active1, active2, C1, u1, r1, C2, u2, r2):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
+def _first_half_and_bound(P, S, C1, u1, R1):
+    """U's half of the first pass toward S in the sense of R1 (:func:`_wrap_toward`) and the length of U's wrap
+    P -> S alone it completes (:func:`_wrap_alone_length`)."""
+    pz1, pp1, rho1 = axial_split(sub(P, C1), u1)
+    first = _wrap_toward(pz1, pp1, rho1, S, C1, u1, R1, P)
+    status, arc, split = first[0], first[1], first[2]
+    if not st.is_wrapped(status):
+        return first, distance(P, S)
+    return first, cylinder_wrap(pz1, pp1, rho1, split[0], split[1], split[2], u1, arc)[0]
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _wrap_alone_length(P, S, C, z, R):
     """Length of the one-cylinder wrap P -> S in the sense of R (the source's rule and radius safeguard), or
     ``|PS|`` where it does not wrap (m)."""
@@ -226,7 +250,8 @@ def double_cylinder_continuous(P, S, C1, z1, R1, C2, z2, R2):
     straight = (st.NO_WRAP, distance(P, S), (P, P, S, S), (line, line, line, line), False, False)
     if max(_cylinder_penetration(P, S, C1, u1, r1), _cylinder_penetration(P, S, C2, u2, r2)) <= 0.0:
         return straight
-    b1p, b1m = _wrap_alone_length(P, S, C1, u1, abs(R1)), _wrap_alone_length(P, S, C1, u1, -abs(R1))
+    first_p, b1p = _first_half_and_bound(P, S, C1, u1, abs(R1))
+    first_m, b1m = _first_half_and_bound(P, S, C1, u1, -abs(R1))
     b2p, b2m = _wrap_alone_length(P, S, C2, u2, abs(R2)), _wrap_alone_length(P, S, C2, u2, -abs(R2))
     bounds = (max(b1p, b2p), max(b1m, b2p), max(b1p, b2m), max(b1m, b2m))  # pair k: bit 1 flips U, bit 2 V
     best = straight
@@ -243,7 +268,8 @@ def double_cylinder_continuous(P, S, C1, z1, R1, C2, z2, R2):
             break  # the remaining pairs' bounds are no shorter
         sense1 = -1.0 if k & 1 else 1.0
         sense2 = -1.0 if k & 2 else 1.0
-        candidate = double_cylinder_source(P, S, C1, z1, sense1 * abs(R1), C2, z2, sense2 * abs(R2))
+        candidate = double_cylinder_source(P, S, C1, z1, sense1 * abs(R1), C2, z2, sense2 * abs(R2),
+                                           first_m if k & 1 else first_p)
         if candidate[0] < 0:
             if not found:
                 best = candidate
