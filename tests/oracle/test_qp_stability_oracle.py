@@ -146,7 +146,7 @@ def test_one_facet_kernel_solves_the_problems_with_one_binding_facet():
     """Where the answer (matched to clarabel above) has exactly one binding facet k, the four-row kernel with row k
     held as an equality, started from the multipliers of the QP without rows, converges to the same forces and to
     that facet's multiplier; the stacked solver's own answer is the reference."""
-    from glenosim.control.qp import HARD_SHIFT_RTOL, _newton_facet
+    from glenosim.control.qp import _newton_facet
 
     checked = 0
     for _, B, D, weights, lo, hi, normals, pulls, f0, e in _problems(seed=11):
@@ -158,11 +158,9 @@ def test_one_facet_kernel_solves_the_problems_with_one_binding_facet():
         plain = load_sharing(B, D, weights, lo, hi)
         scratch = np.zeros((5, weights.size))
         scratch[0] = 0.5 / weights
-        c = normals[k] @ pulls.T
-        trace = ((B**2).sum(axis=0) + ((normals @ pulls.T) ** 2).sum(axis=0)) @ (0.5 / weights)
         F = np.empty(weights.size)
-        converged, _, y = _newton_facet(B, c, D, -normals[k] @ f0, weights, lo, hi, plain.multipliers, F, scratch,
-                                        HARD_SHIFT_RTOL * trace)
+        converged, _, y = _newton_facet(B, normals[k] @ pulls.T, D, -normals[k] @ f0, weights, lo, hi,
+                                        plain.multipliers, F, scratch, 0.0)
         assert converged
         np.testing.assert_allclose(F, res.forces, rtol=0.0, atol=FORCE_TOL)
         assert y[3] == pytest.approx(res.row_multipliers[k], rel=1e-6)

@@ -1168,11 +1168,14 @@ times (the most violated row, then the row the first try leaves most violated) b
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _solve_on_one_facet(B, D, weights, lo, hi, normals, pulls, force0, d, row, shift, lam, nu, F_out, work, plain):
+def _solve_on_one_facet(B, D, weights, lo, hi, normals, pulls, force0, d, row, lam, nu, F_out, work, plain):
     """The hard stacked QP solved as the QP with the one binding row ``row`` held as an equality
     (:func:`_newton_facet`, from the multipliers ``lam`` of the QP without rows): the answer when that row's
     multiplier is >= 0 and the forces meet every row, the KKT conditions of the stacked QP with the other
-    multipliers zero.  If they miss a row, the row they leave most violated is tried instead, up to
+    multipliers zero.  The Newton steps take no shift: the first lands on the solution to round-off where the
+    free set is right (with the stacked solver's shift, at about 1e-11, so that a second step was needed), and a
+    singular Jacobian (pivots floored) that keeps the ascent from converging sends the problem to the stacked
+    solver.  If they miss a row, the row they leave most violated is tried instead, up to
     :data:`FACET_ATTEMPTS` rows.  Returns (solved, iterations); when solved, ``lam``, ``nu`` and ``F_out`` hold the
     answer, else ``lam`` and ``nu`` are unchanged and ``F_out`` holds the last try's forces."""
     n = weights.shape[0]
@@ -1182,7 +1185,7 @@ def _solve_on_one_facet(B, D, weights, lo, hi, normals, pulls, force0, d, row, s
         for j in range(n):
             c[j] = _stacked_row(B, normals, pulls, N_DOF + row, j)
         converged, iters_facet, y = _newton_facet(B, c, D, d[row], weights, lo, hi, lam, F_out,
-                                                  work[:_N_SCRATCH, plain:plain + n], shift)
+                                                  work[:_N_SCRATCH, plain:plain + n], 0.0)
         iters += iters_facet
         if not (converged and y[3] >= 0.0):
             break
@@ -1261,8 +1264,8 @@ def solve_load_sharing_stable(B, D, weights, lo, hi, reserve_weight, normals, pu
     outcome = _NOT_CONVERGED
     iters_hard = 0
     if status == QP_OK:
-        solved, iters_hard = _solve_on_one_facet(B, D, weights, lo, hi, normals, pulls, force0, d, row, shift, lam,
-                                                 nu, F_out, work, plain)
+        solved, iters_hard = _solve_on_one_facet(B, D, weights, lo, hi, normals, pulls, force0, d, row, lam, nu,
+                                                 F_out, work, plain)
         if not solved:
             _dual_start(lam, base, mu)
             outcome, iters_stacked, _ = _newton_stacked(B, e, D, d, pulls, normals, weights, lo, hi, F_out, 0.0, 0.0,
