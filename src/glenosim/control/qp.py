@@ -1168,7 +1168,7 @@ times (the most violated row, then the row the first try leaves most violated) b
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _solve_on_one_facet(B, D, weights, lo, hi, normals, pulls, force0, d, row, lam, nu, F_out, work, plain):
+def _solve_on_one_facet(B, D, weights, lo, hi, normals, pulls, force0, row, lam, nu, F_out, work, plain):
     """The hard stacked QP solved as the QP with the one binding row ``row`` held as an equality
     (:func:`_newton_facet`, from the multipliers ``lam`` of the QP without rows): the answer when that row's
     multiplier is >= 0 and the forces meet every row, the KKT conditions of the stacked QP with the other
@@ -1184,7 +1184,8 @@ def _solve_on_one_facet(B, D, weights, lo, hi, normals, pulls, force0, d, row, l
     for _ in range(FACET_ATTEMPTS):
         for j in range(n):
             c[j] = _stacked_row(B, normals, pulls, N_DOF + row, j)
-        converged, iters_facet, y = _newton_facet(B, c, D, d[row], weights, lo, hi, lam, F_out,
+        d_row = -(normals[row, 0] * force0[0] + normals[row, 1] * force0[1] + normals[row, 2] * force0[2])
+        converged, iters_facet, y = _newton_facet(B, c, D, d_row, weights, lo, hi, lam, F_out,
                                                   work[:_N_SCRATCH, plain:plain + n], 0.0)
         iters += iters_facet
         if not (converged and y[3] >= 0.0):
@@ -1256,24 +1257,27 @@ def solve_load_sharing_stable(B, D, weights, lo, hi, reserve_weight, normals, pu
     row = _violated_row(normals, pulls, force0, F_out)
     if status != QP_MAX_ITER and row < 0:
         return status, iters, 0.0
+    solved = False
+    iters_hard = 0
+    if status == QP_OK:
+        solved, iters_hard = _solve_on_one_facet(B, D, weights, lo, hi, normals, pulls, force0, row, lam, nu, F_out,
+                                                 work, plain)
+    if solved:
+        reserve_out[:] = 0.0
+        return QP_OK, iters + iters_hard, 0.0
     d = work[:p, _D]
     base, mu = work[:m, _BASE], work[:m, _MU]
     rho_r = 0.5 / reserve_weight
     rho_s = 0.5 / stability_weight
     shift = _stacked_targets_into(B, normals, pulls, force0, weights, min(rho_r, rho_s), d)
     outcome = _NOT_CONVERGED
-    iters_hard = 0
     if status == QP_OK:
-        solved, iters_hard = _solve_on_one_facet(B, D, weights, lo, hi, normals, pulls, force0, d, row, lam, nu,
-                                                 F_out, work, plain)
-        if not solved:
-            _dual_start(lam, base, mu)
-            outcome, iters_stacked, _ = _newton_stacked(B, e, D, d, pulls, normals, weights, lo, hi, F_out, 0.0, 0.0,
-                                                        shift, True, HARD_STALL_RTOL, work)
-            iters_hard += iters_stacked
-            if outcome == _CONVERGED:
-                _dual_into(base, mu, lam, nu)
-        if solved or outcome == _CONVERGED:
+        _dual_start(lam, base, mu)
+        outcome, iters_stacked, _ = _newton_stacked(B, e, D, d, pulls, normals, weights, lo, hi, F_out, 0.0, 0.0,
+                                                    shift, True, HARD_STALL_RTOL, work)
+        iters_hard += iters_stacked
+        if outcome == _CONVERGED:
+            _dual_into(base, mu, lam, nu)
             reserve_out[:] = 0.0
             return QP_OK, iters + iters_hard, 0.0
     _dual_start(lam, base, mu)
