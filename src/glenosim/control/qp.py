@@ -301,6 +301,33 @@ def _walk_breakpoints(t_enter, t_exit, kappa, smooth, curvature, t_next, slope):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
+def _breakpoint_into(j, delta, c, two_w, lo, hi, t_enter, t_exit, kappa, curvature, t_next):
+    """Muscle j's breakpoints along a line search (:func:`_line_maximum`): with ``c = b_j . lam`` and the
+    direction's ``delta = b_j . d``, the t at which it enters and leaves its free interval (NaN when ``delta = 0``)
+    into ``t_enter``, ``t_exit`` and its curvature ``delta**2 / two_w`` into ``kappa``.  Returns the curvature at
+    t = 0 and the first breakpoint after 0, updated from ``curvature`` and ``t_next``."""
+    if delta == 0.0:
+        t_enter[j] = np.nan
+        t_exit[j] = np.nan
+        kappa[j] = 0.0
+    else:
+        t_lo = (two_w * lo - c) / delta
+        t_hi = (two_w * hi - c) / delta
+        a, b = (t_lo, t_hi) if delta > 0.0 else (t_hi, t_lo)
+        k = delta * delta / two_w
+        t_enter[j] = a
+        t_exit[j] = b
+        kappa[j] = k
+        if a <= 0.0 < b:
+            curvature += k
+        if 0.0 < a < t_next:
+            t_next = a
+        if 0.0 < b < t_next:
+            t_next = b
+    return curvature, t_next
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _line_maximum(B, weights, lo, hi, scratch, d0, d1, d2, slope, rho):
     """Exact maximiser ``t > 0`` of the dual along ``lam + t d``, given its slope ``slope > 0`` at ``t = 0``.
 
@@ -314,29 +341,12 @@ def _line_maximum(B, weights, lo, hi, scratch, d0, d1, d2, slope, rho):
     dd = d0 * d0 + d1 * d1 + d2 * d2
     curvature = rho * dd
     t_next = np.inf
+    t_enter, t_exit, kappa = scratch[_T_ENTER], scratch[_T_EXIT], scratch[_CURVATURE]
     for j in range(n):
         delta = B[0, j] * d0 + B[1, j] * d1 + B[2, j] * d2
-        if delta == 0.0:
-            scratch[_T_ENTER, j] = np.nan
-            scratch[_T_EXIT, j] = np.nan
-            continue
-        two_w = 2.0 * weights[j]
-        c = scratch[_C, j]
-        t_lo = (two_w * lo[j] - c) / delta
-        t_hi = (two_w * hi[j] - c) / delta
-        t_enter, t_exit = (t_lo, t_hi) if delta > 0.0 else (t_hi, t_lo)
-        k = delta * delta / two_w
-        scratch[_T_ENTER, j] = t_enter
-        scratch[_T_EXIT, j] = t_exit
-        scratch[_CURVATURE, j] = k
-        if t_enter <= 0.0 < t_exit:
-            curvature += k
-        if 0.0 < t_enter < t_next:
-            t_next = t_enter
-        if 0.0 < t_exit < t_next:
-            t_next = t_exit
-    return _walk_breakpoints(scratch[_T_ENTER], scratch[_T_EXIT], scratch[_CURVATURE], rho * dd, curvature, t_next,
-                             slope)
+        curvature, t_next = _breakpoint_into(j, delta, scratch[_C, j], 2.0 * weights[j], lo[j], hi[j], t_enter,
+                                             t_exit, kappa, curvature, t_next)
+    return _walk_breakpoints(t_enter, t_exit, kappa, rho * dd, curvature, t_next, slope)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
@@ -983,24 +993,8 @@ def _line_maximum_stacked(G, e, weights, lo, hi, idx, n_free, step, slope, rho_r
         delta = 0.0
         for a in range(n_free):
             delta += G[a, j] * step[a]
-        if delta == 0.0:
-            t_enter[j] = np.nan
-            t_exit[j] = np.nan
-            kappa[j] = 0.0
-            continue
-        two_w = 2.0 * weights[j]
-        t_lo = (two_w * lo[j] - cj[j]) / delta
-        t_hi = (two_w * hi[j] - cj[j]) / delta
-        a_t, b_t = (t_lo, t_hi) if delta > 0.0 else (t_hi, t_lo)
-        t_enter[j] = a_t
-        t_exit[j] = b_t
-        kappa[j] = delta * delta / two_w
-        if a_t <= 0.0 < b_t:
-            curvature += kappa[j]
-        if 0.0 < a_t < t_next:
-            t_next = a_t
-        if 0.0 < b_t < t_next:
-            t_next = b_t
+        curvature, t_next = _breakpoint_into(j, delta, cj[j], 2.0 * weights[j], lo[j], hi[j], t_enter, t_exit, kappa,
+                                             curvature, t_next)
     return _walk_breakpoints(t_enter, t_exit, kappa, smooth, curvature, t_next, slope)
 
 
@@ -1098,28 +1092,12 @@ def _line_maximum_facet(B, c, weights, lo, hi, scratch, step, slope):
     """:func:`_line_maximum` (no reserves) along the four-entry ``step`` of :func:`_newton_facet`."""
     t_next = np.inf
     curvature = 0.0
+    t_enter, t_exit, kappa = scratch[_T_ENTER], scratch[_T_EXIT], scratch[_CURVATURE]
     for j in range(weights.shape[0]):
         delta = B[0, j] * step[0] + B[1, j] * step[1] + B[2, j] * step[2] + c[j] * step[3]
-        if delta == 0.0:
-            scratch[_T_ENTER, j] = np.nan
-            scratch[_T_EXIT, j] = np.nan
-            continue
-        two_w = 2.0 * weights[j]
-        y = scratch[_C, j]
-        t_lo = (two_w * lo[j] - y) / delta
-        t_hi = (two_w * hi[j] - y) / delta
-        t_enter, t_exit = (t_lo, t_hi) if delta > 0.0 else (t_hi, t_lo)
-        k = delta * delta / two_w
-        scratch[_T_ENTER, j] = t_enter
-        scratch[_T_EXIT, j] = t_exit
-        scratch[_CURVATURE, j] = k
-        if t_enter <= 0.0 < t_exit:
-            curvature += k
-        if 0.0 < t_enter < t_next:
-            t_next = t_enter
-        if 0.0 < t_exit < t_next:
-            t_next = t_exit
-    return _walk_breakpoints(scratch[_T_ENTER], scratch[_T_EXIT], scratch[_CURVATURE], 0.0, curvature, t_next, slope)
+        curvature, t_next = _breakpoint_into(j, delta, scratch[_C, j], 2.0 * weights[j], lo[j], hi[j], t_enter,
+                                             t_exit, kappa, curvature, t_next)
+    return _walk_breakpoints(t_enter, t_exit, kappa, 0.0, curvature, t_next, slope)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
