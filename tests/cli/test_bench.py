@@ -21,7 +21,7 @@ def test_simulation_row_has_the_documented_fields(arm, threads):
     assert row["controller"] == "ff+fb" and row["step_s"] == 0.1 and row["arm"] == arm
     assert row["threads"] == threads
     assert row["paper_s"] == pytest.approx(PAPER_S[("ff+fb", 0.1)])
-    assert row["rhs_calls"] == 6 * 72  # RKF45: six stages per step, 72 steps of 0.1 s
+    assert row["rhs_calls"] == 5 * 72  # RKF45: five stages per fixed step, 72 steps of 0.1 s
     assert row["simulated_s"] == pytest.approx(7.2)
     assert row["us_per_rhs"] == pytest.approx(row["wall_s_median"] / row["rhs_calls"] * 1e6)
     assert row["rhs_per_s"] == pytest.approx(row["rhs_calls"] / row["wall_s_median"])

@@ -147,14 +147,34 @@ def test_fixed_step_order(problem, tableau):
 
 @pytest.mark.parametrize("tableau", [RKF45, DOPRI54], ids=lambda t: t.name)
 def test_counters_of_a_fixed_step_run(tableau):
-    # Per step: a non-FSAL pair evaluates all its stages; an FSAL pair one fewer after the first step.
-    n_steps, n_stages = 50, tableau.n_stages
+    # Per step: RKF45 its first five stages (its sixth feeds only the error estimate, which a fixed step does not
+    # use); DOPRI54, FSAL, its seven less the one the previous step ended with.
+    n_steps = 50
     result = integrate_fixed(
         linear_plant, zero_input, (OSC_A, OSC_B, OSC_K), OSC_X0, (0.0, 1.0), 1.0 / n_steps, tableau=tableau
     )
-    expected_rhs = 1 + (n_stages - 1) * n_steps if tableau.fsal else n_stages * n_steps
+    expected_rhs = 1 + 6 * n_steps if tableau is DOPRI54 else 5 * n_steps
     assert result.counters.steps == n_steps
     assert result.counters.rejected_steps == 0
     assert result.counters.rhs_calls == expected_rhs
     assert result.t.shape == (n_steps + 1,) and result.x.shape == (n_steps + 1, 2)
     assert result.u.shape == (n_steps + 1, 1)
+
+
+def test_rkf45_fixed_step_equals_the_six_stage_method():
+    """Skipping RKF45's sixth stage changes no number: a plain six-stage loop over the whole tableau (here, in
+    numpy) gives the same states to rounding."""
+    n_steps = 40
+    h = 1.0 / n_steps
+    a, b, _, c = RKF45.arrays()
+    x = OSC_X0.copy()
+    expected = [x]
+    for _ in range(n_steps):
+        K = np.zeros((6, 2))
+        for s in range(6):
+            K[s] = OSC_A @ (x + h * a[s, :s] @ K[:s])
+        x = x + h * b @ K
+        expected.append(x)
+    result = integrate_fixed(linear_plant, zero_input, (OSC_A, OSC_B, OSC_K), OSC_X0, (0.0, 1.0), h, tableau=RKF45)
+    np.testing.assert_allclose(result.x, np.array(expected), rtol=1e-14, atol=1e-15)
+

@@ -84,6 +84,19 @@ def test_declared_orders_and_fsal():
         fehlberg45(6)
 
 
+def test_fixed_step_stages_are_those_the_propagated_solution_needs():
+    """RKF45's sixth stage has weight 0 in the 4th-order solution and no stage after it: a fixed step, which has
+    no use for the error estimate, skips it, and the five stages left are still a 4th-order method (checked on
+    the rooted trees, exact rationals).  RKF54 weights all six; DOPRI54 is FSAL and keeps its seventh."""
+    assert (RKF45.fixed_step_stages, RKF54.fixed_step_stages, DOPRI54.fixed_step_stages) == (5, 6, 7)
+    a5 = tuple(row[:5] for row in RKF45.a[:5])
+    assert satisfied_order(a5, RKF45.b[:5], 6) == 4
+    a, b, c = RKF45.fixed_step_arrays()
+    assert a.shape == (5, 5) and b.shape == c.shape == (5,)
+    np.testing.assert_array_equal(b, RKF45.arrays()[1][:5])
+    assert a.flags.c_contiguous
+
+
 def test_dormand_prince_matches_scipy_rk45_coefficients():
     # scipy stores the six stages before the FSAL one, the 5th-order weights and E = b_hat - b (7 stages).
     a, b, b_err, c = DOPRI54.arrays()

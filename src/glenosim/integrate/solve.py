@@ -109,7 +109,8 @@ def integrate_fixed(
     """Integrate with the fixed step ``h`` (s) from ``t_span[0]`` to ``t_span[1]`` (s).
 
     ``tableau`` defaults to the classic Fehlberg 4(5) propagating 4th order (the paper's method); only its
-    propagated weights are used.  ``t_eval`` defaults to every step.  ``sample_period`` (s) selects zero-order
+    propagated weights are used, so only the stages they need are evaluated (:attr:`Tableau.fixed_step_stages`:
+    five of RKF45's six).  ``t_eval`` defaults to every step.  ``sample_period`` (s) selects zero-order
     hold (a multiple of ``h``).  ``state_limit`` (scalar or per component, state units) bounds ``|x_i|``.
     ``use_numba=False`` runs the driver's plain-Python source (slow; for checking the compiled one).
     """
@@ -131,7 +132,7 @@ def integrate_fixed(
             raise InputError("sample_period", f"a positive multiple of h = {h} s", f"{sample_period} s")
     limit = _per_component("state_limit", state_limit, x0.size)
     names = _names(state_names, x0.size)
-    a, b, _, c = tableau.arrays()
+    a, b, c = tableau.fixed_step_arrays()
     args = (params, a, b, c, tableau.fsal, x0, t0, h, n_steps, steps_per_sample, out_steps, limit)
     raw = _run(drivers.fixed_kernel, plant, controller, params, x0, t0, args, use_numba)
     return _result(raw, grid[out_steps], names, limit, h_min=0.0, max_steps=n_steps)

@@ -84,6 +84,21 @@ class Tableau(NamedTuple):
             embedded_order=self.order,
         )
 
+    @property
+    def fixed_step_stages(self) -> int:
+        """Leading stages a fixed step evaluates: up to the last one the propagated solution weights, since the
+        stages after it feed only the error estimate (RKF45's sixth); all of them for FSAL, whose last stage
+        starts the next step."""
+        if self.fsal:
+            return self.n_stages
+        return 1 + max(i for i, bi in enumerate(self.b) if bi != 0)
+
+    def fixed_step_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Float64 ``(a, b, c)`` of the :attr:`fixed_step_stages` for the fixed-step driver."""
+        a, b, _, c = self.arrays()
+        n = self.fixed_step_stages
+        return np.ascontiguousarray(a[:n, :n]), b[:n].copy(), c[:n].copy()
+
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Float64 arrays ``(a, b, b_err, c)`` for the compiled steppers (``b_err`` rounded once from exact)."""
         a = np.array([[float(v) for v in row] for row in self.a], dtype=np.float64)

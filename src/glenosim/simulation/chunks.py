@@ -78,7 +78,7 @@ def integrate_in_chunks(system, work, reference, settings: Settings, duration: f
         edges = _chunk_edges(duration, output_step, settings.sample_period, settings.step)
     q0, qd0, _ = reference(0.0)
     x = np.concatenate([q0, qd0])
-    ahead = FeedforwardAhead(system, work, tableau.arrays()[3]) if settings.feedforward_ahead() else None
+    ahead = FeedforwardAhead(system, work, tableau.fixed_step_arrays()[2]) if settings.feedforward_ahead() else None
     times, states, controls = [], [], []
     counters = dict(steps=0, rejected_steps=0, rhs_calls=0, controller_calls=0)
     status, message = "ok", "finished"
