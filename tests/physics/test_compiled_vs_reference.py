@@ -148,9 +148,10 @@ def test_workspace_memo_never_changes_a_result(order, controller_name):
 
 @pytest.mark.parametrize("controller_name", ["ff", "ff+fb"])
 def test_fixed_step_evaluates_each_feedforward_time_once(controller_name):
-    """RKF45 at a fixed step asks for the feedforward at six stage times per step, one of them (c = 1, not the
-    last stage) where the next step starts: the memo's two records make that five evaluations per step, plus the
-    start; the actual-state terms are evaluated once per stage (the plant reuses the controller's)."""
+    """RKF45 at a fixed step asks for the feedforward at five stage times per step (the sixth stage feeds only the
+    error estimate and is not evaluated), one of them (c = 1) where the next step starts: the memo's two records
+    make that four evaluations per step, plus the start; the actual-state terms are evaluated once per stage (the
+    plant reuses the controller's)."""
     model, motion = load_model("default"), paper_motion()
     system = build_system(model, motion.knots, motion.coeffs, controller=controller_name)
     work = new_workspace(system)
@@ -161,7 +162,7 @@ def test_fixed_step_evaluates_each_feedforward_time_once(controller_name):
     # integrate_fixed's probe call of controller and plant at (t0, x0) computes what the first stage reuses; the
     # control stored at the last output time comes from one more controller call, at the final state
     final_control = controller_name != "ff"  # FF-only needs no state terms at x
-    assert work.counts[COUNT_FEEDFORWARD] == 5 * n_steps + 1
+    assert work.counts[COUNT_FEEDFORWARD] == 4 * n_steps + 1
     assert work.counts[COUNT_ACTUAL] == run.counters.rhs_calls + final_control
 
 

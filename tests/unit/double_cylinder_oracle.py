@@ -66,6 +66,19 @@ def initial_guesses(P, S, cylinders, n):
     return guesses
 
 
+def _clear_of_both(P, S, X, cylinders):
+    """The free vertices X pushed out onto a margin over the radius, the smallest of 1 + 1e-8 * 2^k (k < 25) with
+    which every segment of P, X, S clears every cylinder (a polyline through points of a surface cuts inside it
+    along its chords; the minimiser may stop a hair inside).  An admissible polyline bounds the shortest admissible
+    path from above, and a minimiser's result is kept only if it is no longer than its start."""
+    for margin in 1.0 + 1e-8 * 2.0 ** np.arange(25):
+        pushed = _pushed_out(X, cylinders, margin)
+        polyline = np.vstack([P, pushed, S])
+        if min(_segment_clearance(polyline, C, z, r)[0].min() for C, z, r in cylinders) >= 0.0:
+            break
+    return pushed
+
+
 def resampled(points, n):
     """n vertices spaced evenly by arc length along the polyline ``points`` (its ends excluded)."""
     points = np.asarray(points, float)
@@ -77,7 +90,7 @@ def resampled(points, n):
 def shortest_polyline(P, S, cylinders, n=32, start=None):
     """``(length, vertices)`` of the shortest admissible polyline P -> S with n free vertices found from the
     initial guesses, or None when no guess reached an admissible optimum.  ``cylinders``: ``(C, z, r)`` each;
-    ``start``: the corner points of one more initial guess (P, ..., S), resampled and pushed out."""
+    ``start``: the corner points of one more initial guess (P, ..., S), resampled and pushed out until admissible."""
     P, S = np.asarray(P, float), np.asarray(S, float)
     cylinders = [(np.asarray(C, float), np.asarray(z, float) / np.linalg.norm(z), float(r)) for C, z, r in cylinders]
 
@@ -111,13 +124,18 @@ def shortest_polyline(P, S, cylinders, n=32, start=None):
 
     guesses = initial_guesses(P, S, cylinders, n)
     if start is not None:
-        guesses.append(_pushed_out(resampled(start, n), cylinders))
+        guesses.append(_clear_of_both(P, S, resampled(start, n), cylinders))
     best = None
     for guess in guesses:
         result = minimize(length, guess.ravel(), jac=True, method="SLSQP",
                           constraints=[{"type": "ineq", "fun": clearance, "jac": clearance_jacobian}],
                           options={"maxiter": 1000, "ftol": 1e-13})
-        descended = np.isfinite(result.fun) and result.fun <= length(guess.ravel())[0]  # not a diverged run
-        if descended and clearance(result.x).min() >= -FEASIBLE and (best is None or result.fun < best[0]):
-            best = (float(result.fun), full(result.x))
+        if not np.all(np.isfinite(result.x)):
+            continue
+        # the minimiser may stop a hair inside a cylinder: pushed out, its polyline is admissible
+        x = _clear_of_both(P, S, result.x.reshape(n, 3), cylinders).ravel()
+        value = length(x)[0]
+        descended = value <= length(guess.ravel())[0]  # not a diverged run
+        if descended and clearance(x).min() >= -FEASIBLE and (best is None or value < best[0]):
+            best = (float(value), full(x))
     return best

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 from double_cylinder_oracle import shortest_polyline
-from test_wrap_continuous import HIGH_ELEVATION_DEG, _double_cylinder_inputs, axis_distance
+from test_wrap_continuous import HIGH_ELEVATION_DEG, _double_cylinder_inputs, axis_distance, helix_points
 
 from glenosim.geometry.double_cylinder import wrap_double_cylinder
 
@@ -107,7 +107,9 @@ def _compare(cases):
         r1 = min(abs(R1), axis_distance(P, C1, z1))
         r2 = min(abs(R2), axis_distance(S, C2, z2))
         _, _, Q1, T1, Q2, T2, _, _ = result
-        oracle = shortest_polyline(P, S, [(C1, z1, r1), (C2, z2, r2)], ORACLE_VERTICES, start=(P, Q1, T1, Q2, T2, S))
+        along = np.linspace(0.0, 1.0, 33)[:, None]  # the kernel's path with its helices, as one start
+        start = np.vstack([P, helix_points(Q1, T1, C1, z1, along), helix_points(Q2, T2, C2, z2, along), S])
+        oracle = shortest_polyline(P, S, [(C1, z1, r1), (C2, z2, r2)], ORACLE_VERTICES, start=start)
         if oracle is None:
             raise RuntimeError(f"{name} at {elevation:.1f} deg: the oracle found no admissible polyline")
         rows.append((result[1] - oracle[0], clearance))
@@ -126,15 +128,15 @@ def _assert_shortest_admissible(rows):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("model_name", ["default", "full"])
-def test_continuous_double_cylinder_is_the_shortest_path_up_to_140_deg(model_name):
+def test_continuous_double_cylinder_is_the_shortest_path_up_to_137_deg(model_name):
     _assert_shortest_admissible(_compare(_spread(_line_poses(model_name, high=False, step_deg=10.0))))
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "above 140 deg the kernel's path passes inside V (the iteration's radius safeguard on the bridge) and is shorter "
+    "above 137 deg the kernel's path passes inside V (the iteration's radius safeguard on the bridge) and is shorter "
     "than every admissible path, or the shortest admissible path rides the line where the two surfaces meet, which "
     "no candidate of the kernel does (docs/wrapping.md)"))
 @pytest.mark.parametrize("model_name", ["default", "full"])
-def test_continuous_double_cylinder_is_the_shortest_admissible_path_above_140_deg(model_name):
+def test_continuous_double_cylinder_is_the_shortest_admissible_path_above_137_deg(model_name):
     _assert_shortest_admissible(_compare(_deepest(_line_poses(model_name, high=True, step_deg=2.0))))

@@ -2,10 +2,12 @@
 no longer than the source's path whenever that one does not pass through either, its length is continuous in the
 end points, and where the straight line clears the obstacle the path is straight.
 
-The obstacle test is independent of the kernels' own: the straight pieces are sampled at 2001 points and each
-point's signed distance to the solid (a stub: the half-infinite cylinder z <= 0 of radius r capped by the
-hemisphere z > 0; a cylinder: infinite) is computed directly.
+The obstacle test is independent of the kernels' own: the straight pieces (and a double cylinder's helices) are
+sampled at 2001 points and each point's signed distance to the solid (a stub: the half-infinite cylinder z <= 0 of
+radius r capped by the hemisphere z > 0; a cylinder: infinite) is computed directly.
 """
+
+import math
 
 import numpy as np
 import pytest
@@ -19,7 +21,7 @@ O = np.zeros(3)
 R0 = 0.5
 SAMPLES = np.linspace(0.0, 1.0, 2001)
 TOUCH = 1e-9  # a sampled point may lie this far inside (rounding where a piece touches the surface)
-HIGH_ELEVATION_DEG = 140.0
+HIGH_ELEVATION_DEG = 137.0
 
 
 def stub_distance(X, r=R0):
@@ -113,12 +115,26 @@ def axis_distance(X, C, z):
     return np.linalg.norm(v - (v @ z)[..., None] * z, axis=-1)
 
 
+def helix_points(A, B, C, z, samples):
+    """Points of the helix on the cylinder about the axis through C along z from its point A to its point B the
+    short way round (a wrap's arc, at most 180 deg), at the fractions ``samples`` (k, 1) of the way (m)."""
+    z = z / np.linalg.norm(z)
+    a, b = A - C, B - C
+    a_plane, b_plane = a - (a @ z) * z, b - (b @ z) * z
+    e = a_plane / np.linalg.norm(a_plane)
+    f = np.cross(z, e)
+    angle = samples * math.atan2(b_plane @ f, b_plane @ e)
+    height = a @ z + samples * ((b - a) @ z)
+    return C + np.linalg.norm(a_plane) * (np.cos(angle) * e + np.sin(angle) * f) + height * z
+
+
 def _double_cylinder_clearances(model_name):
     """Per double-cylinder line of the model in ``continuous`` mode over the workspace sweeps at 1 deg and the
-    paper's motion: the smallest clearance of its straight pieces from the cylinders next to them (m), whether the
+    paper's motion: the smallest clearance of its straight pieces and its helices from the cylinders they must
+    clear (m; a helix on one cylinder must clear the other), whether the
     pose is a kinked one (:func:`glenosim.geometry.paths.kinked_double_cylinder`), the axial positions of G and H
-    along V's axis from the GH centre (m, positive toward S; NaN for an inactive cylinder); counts of wrapped
-    poses."""
+    along V's axis from the GH centre (m, positive toward S; NaN for an inactive cylinder), the furthest point
+    toward S of a helix inside the other cylinder along that axis (m; NaN where none is); counts of wrapped poses."""
     from glenosim.geometry.double_cylinder import wrap_double_cylinder
     from glenosim.geometry.monitor import PathGeometry, workspace_sweeps
     from glenosim.geometry.paths import kinked_double_cylinder
@@ -135,7 +151,7 @@ def _double_cylinder_clearances(model_name):
     poses = [q for _, _, qs in workspace_sweeps(1.0) for q in qs]
     poses += [reference(t)[0] for t in np.linspace(0.0, reference.duration, 721)]
     samples = np.linspace(0.0, 1.0, 2001)[:, None]
-    clearances, kinked, elevation, axial, wrapped, both = [], [], [], [], 0, 0
+    clearances, kinked, elevation, axial, helix_reach, wrapped, both = [], [], [], [], [], 0, 0
     for q in poses:
         geometry.at(q)
         kinks = kinked_double_cylinder(geometry._body_R, geometry._body_origin, arrays)
@@ -164,19 +180,30 @@ def _double_cylinder_clearances(model_name):
             for a, b, r in checks:
                 C, z, radius = (C1, z1, r1) if r == 1 else (C2, z2, r2)
                 clearance = min(clearance, (axis_distance(a + samples * (b - a), C, z) - radius).min())
-            clearances.append(clearance)
-            kinked.append(kinks[j])
             gh = geometry._body_origin[BODY_INDEX["humerus"]]
-            toward_S = (S - gh) @ z2 / np.linalg.norm(z2)
-            axial.append([np.sign(toward_S) * (X - gh) @ z2 / np.linalg.norm(z2) if on else np.nan
-                          for X, on in ((T1, active1), (Q2, active2))])
+            toward_S = np.sign((S - gh) @ z2) * z2 / np.linalg.norm(z2)
+            reach = np.nan
+            for A, B, C, z, other in ((Q1, T1, C1, z1, 2), (Q2, T2, C2, z2, 1)):
+                if not (active1 if other == 2 else active2):
+                    continue
+                X = helix_points(A, B, C, z, samples)
+                Co, zo, ro = (C2, z2, r2) if other == 2 else (C1, z1, r1)
+                gap = axis_distance(X, Co, zo) - ro
+                clearance = min(clearance, gap.min())
+                if gap.min() < -TOUCH:
+                    reach = np.nanmax([reach, ((X[gap < -TOUCH] - gh) @ toward_S).max()])
+            clearances.append(clearance)
+            helix_reach.append(reach)
+            kinked.append(kinks[j])
+            axial.append([(X - gh) @ toward_S if on else np.nan for X, on in ((T1, active1), (Q2, active2))])
             elevation.append(isb_from_rotation(humerus_rotation(q))[1])
-    return np.array(clearances), np.array(kinked), np.degrees(elevation), np.array(axial), wrapped, both
+    return (np.array(clearances), np.array(kinked), np.degrees(elevation), np.array(axial), np.array(helix_reach),
+            wrapped, both)
 
 
 MULTILINE_INSIDE = pytest.mark.xfail(strict=True, reason=(
-    "multiline: the outer latissimus lines pass up to 3.6 mm inside V below 140 deg as well, where U's exit point "
-    "lies inside V (docs/wrapping.md)"))
+    "multiline: the outer latissimus lines pass up to 12 mm inside V below 137 deg as well (U's helix from 131 deg, "
+    "and where U's exit point lies inside V; docs/wrapping.md)"))
 
 
 @pytest.fixture(scope="module", params=["default", "full", pytest.param("multiline", marks=pytest.mark.slow)])
@@ -187,10 +214,10 @@ def double_cylinder_clearances(request):
 def test_continuous_double_cylinder_path_never_passes_through_either_cylinder(double_cylinder_clearances, request):
     """Each straight piece, sampled at 2001 points, stays outside the cylinders next to it (the first piece outside
     U, the bridge outside both, the last outside V; with one cylinder active, the piece towards the other one's end
-    outside that one too), the radius reduced to the distance of the cylinder's own fixed end (P for U, S for V)
-    where that lies inside, as the source's safeguard does; the contact points are not outside their cylinders.
-    Up to 140 deg of elevation; above it see the next test."""
-    model_name, (clearance, kinked, elevation, _, wrapped, both) = double_cylinder_clearances
+    outside that one too), and each helix outside the other cylinder, the radius reduced to the distance of the
+    cylinder's own fixed end (P for U, S for V) where that lies inside, as the source's safeguard does; the contact
+    points are not outside their cylinders.  Up to 137 deg of elevation; above it see the next test."""
+    model_name, (clearance, kinked, elevation, _, _, wrapped, both) = double_cylinder_clearances
     if model_name == "multiline":
         request.applymarker(MULTILINE_INSIDE)
     below = elevation <= HIGH_ELEVATION_DEG
@@ -202,27 +229,33 @@ def test_continuous_double_cylinder_path_never_passes_through_either_cylinder(do
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "above 140 deg of elevation the humerus cylinder V reaches into the thorax cylinder U; where U's exit point G or "
-    "the bridge end H lies inside the other cylinder, the iteration shrinks that cylinder to it (the source's "
-    "radius safeguard) and the clearance test accepts it, so the last piece passes up to 16 mm inside V "
-    "(docs/wrapping.md)"))
-def test_continuous_double_cylinder_path_above_140_deg(double_cylinder_clearances):
-    _, (clearance, _, elevation, _, _, _) = double_cylinder_clearances
+    "from 138 deg of elevation the humerus cylinder V's extension past the joint reaches into the thorax cylinder "
+    "U: U's helix passes up to 14 mm inside V there, and where U's exit point G or the bridge end H lies inside the "
+    "other cylinder, the iteration shrinks that cylinder to it (the source's radius safeguard), so the last piece "
+    "passes up to 16 mm inside V (docs/wrapping.md)"))
+def test_continuous_double_cylinder_path_above_137_deg(double_cylinder_clearances):
+    _, (clearance, _, elevation, _, _, _, _) = double_cylinder_clearances
     assert clearance[elevation > HIGH_ELEVATION_DEG].min() >= -TOUCH
 
 
 def test_where_a_path_passes_inside_a_cylinder_its_bridge_lies_beyond_the_joint(double_cylinder_clearances):
     """Where a continuous path passes inside a cylinder (the poses of the xfail above), U's exit G and V's entry H
-    lie beyond the GH centre along V's axis, on the side away from the insertion: in the humerus cylinder's
-    infinite extension past the joint, not along the humeral shaft (docs/wrapping.md)."""
-    model_name, (clearance, _, elevation, axial, _, _) = double_cylinder_clearances
+    lie beyond the GH centre along V's axis, on the side away from the insertion, and so does every point of a
+    helix inside the other cylinder: in the humerus cylinder's infinite extension past the joint, not along the
+    humeral shaft (docs/wrapping.md)."""
+    model_name, (clearance, _, elevation, axial, helix_reach, _, _) = double_cylinder_clearances
     inside = clearance < -TOUCH
     g, h = 1e3 * axial[inside, 0], 1e3 * axial[inside, 1]
     print(f"{model_name}: {inside.sum()} line poses inside, elevation {elevation[inside].min():.0f}-"
           f"{elevation[inside].max():.0f} deg; G at {np.nanmin(g):.0f} to {np.nanmax(g):.0f} mm, H at "
           f"{np.nanmin(h):.0f} to {np.nanmax(h):.0f} mm from the GH centre")
+    helix = ~np.isnan(helix_reach)
+    print(f"{model_name}: {helix.sum()} line poses with a helix inside the other cylinder, elevation "
+          f"{elevation[helix].min():.0f}-{elevation[helix].max():.0f} deg, its inside points up to "
+          f"{-1e3 * np.nanmax(helix_reach):.0f} mm short of the GH centre")
     assert inside.any()
     assert np.nanmax(axial[inside]) < 0.0
+    assert np.nanmax(helix_reach) < 0.0
 
 
 @pytest.mark.parametrize("model_name", ["default", "full"])
