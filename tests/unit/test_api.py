@@ -12,7 +12,7 @@ from glenosim import InputError, Result, Settings, load_model, simulate
 
 ARRAYS = [f.name for f in dataclasses.fields(Result)
           if f.name not in ("coordinate_names", "muscle_names", "body_weight_N", "status", "message", "counters",
-                            "settings", "provenance", "path_jumps", "reserve_threshold_Nm", "flags")]
+                            "settings", "provenance", "path_jumps", "paths_inside", "reserve_threshold_Nm", "flags")]
 UNITS = ("_s", "_rad", "_rad_s", "_Nm", "_N", "_m", "_percent_bw", "_W", "_ratio", "_flag")
 
 
@@ -60,7 +60,7 @@ def test_a_run_folder_reads_back_bit_for_bit(run, tmp_path):
     for name in ARRAYS:
         assert _same(getattr(again, name), getattr(run, name)), name
     for name in ("coordinate_names", "muscle_names", "body_weight_N", "status", "message", "counters", "settings",
-                 "provenance", "path_jumps", "reserve_threshold_Nm", "flags"):
+                 "provenance", "path_jumps", "paths_inside", "reserve_threshold_Nm", "flags"):
         assert getattr(again, name) == getattr(run, name), name
     assert again.summary() == run.summary()
 

@@ -128,6 +128,44 @@ def helix_points(A, B, C, z, samples):
     return C + np.linalg.norm(a_plane) * (np.cos(angle) * e + np.sin(angle) * f) + height * z
 
 
+def double_cylinder_clearance(inputs, contacts, gh):
+    """The smallest clearance (m) of a double-cylinder path from the cylinders its pieces must clear, each piece
+    sampled at 2001 points: the first straight piece from U, the bridge from both, the last from V (with one
+    cylinder active, the piece towards the other one's end from that one too), each helix from the other cylinder;
+    the radii reduced to the distance of the cylinder's own fixed end (P for U, S for V) where that lies inside, as
+    the source's safeguard does.  Also the furthest point toward S, along V's axis from the GH centre ``gh``, of a
+    helix inside the other cylinder (m; NaN where none is).  ``contacts``: Q1, T1, Q2, T2, active1, active2."""
+    P, S, C1, z1, R1, C2, z2, R2 = inputs
+    Q1, T1, Q2, T2, active1, active2 = contacts
+    r1 = min(abs(R1), axis_distance(P, C1, z1))
+    r2 = min(abs(R2), axis_distance(S, C2, z2))
+    if active1 and active2:
+        checks = [(P, Q1, 1), (T1, Q2, 1), (T1, Q2, 2), (T2, S, 2)]  # (a, b, cylinder): a piece, what it must clear
+    elif active1:
+        checks = [(P, Q1, 1), (T1, S, 1), (T1, S, 2)]
+    elif active2:
+        checks = [(P, Q2, 1), (P, Q2, 2), (T2, S, 2)]
+    else:
+        checks = [(P, S, 1), (P, S, 2)]
+    samples = SAMPLES[:, None]
+    clearance = np.inf
+    for a, b, r in checks:
+        C, z, radius = (C1, z1, r1) if r == 1 else (C2, z2, r2)
+        clearance = min(clearance, (axis_distance(a + samples * (b - a), C, z) - radius).min())
+    toward_S = np.sign((S - gh) @ z2) * z2 / np.linalg.norm(z2)
+    reach = np.nan
+    for A, B, C, z, other in ((Q1, T1, C1, z1, 2), (Q2, T2, C2, z2, 1)):
+        if not (active1 if other == 2 else active2):
+            continue
+        X = helix_points(A, B, C, z, samples)
+        Co, zo, ro = (C2, z2, r2) if other == 2 else (C1, z1, r1)
+        gap = axis_distance(X, Co, zo) - ro
+        clearance = min(clearance, gap.min())
+        if gap.min() < -TOUCH:
+            reach = np.nanmax([reach, ((X[gap < -TOUCH] - gh) @ toward_S).max()])
+    return clearance, reach
+
+
 def _double_cylinder_clearances(model_name):
     """Per double-cylinder line of the model in ``continuous`` mode over the workspace sweeps at 1 deg and the
     paper's motion: the smallest clearance of its straight pieces and its helices from the cylinders they must
@@ -150,7 +188,6 @@ def _double_cylinder_clearances(model_name):
     reference = paper_motion()
     poses = [q for _, _, qs in workspace_sweeps(1.0) for q in qs]
     poses += [reference(t)[0] for t in np.linspace(0.0, reference.duration, 721)]
-    samples = np.linspace(0.0, 1.0, 2001)[:, None]
     clearances, kinked, elevation, axial, helix_reach, wrapped, both = [], [], [], [], [], 0, 0
     for q in poses:
         geometry.at(q)
@@ -161,37 +198,16 @@ def _double_cylinder_clearances(model_name):
             assert status >= 0, (model.muscle_names[j], np.degrees(q))
             r1 = min(abs(R1), axis_distance(P, C1, z1))
             r2 = min(abs(R2), axis_distance(S, C2, z2))
-            checks = []  # (a, b, cylinder): a straight piece and a cylinder it must clear
-            if active1 and active2:
-                checks = [(P, Q1, 1), (T1, Q2, 1), (T1, Q2, 2), (T2, S, 2)]
-                both += 1
-            elif active1:
-                checks = [(P, Q1, 1), (T1, S, 1), (T1, S, 2)]
-            elif active2:
-                checks = [(P, Q2, 1), (P, Q2, 2), (T2, S, 2)]
-            else:
-                checks = [(P, S, 1), (P, S, 2)]
+            both += bool(active1 and active2)
             wrapped += bool(active1 or active2)
             for contact, on, r in ((Q1, active1, 1), (T1, active1, 1), (Q2, active2, 2), (T2, active2, 2)):
                 if on:
                     C, z, radius = (C1, z1, r1) if r == 1 else (C2, z2, r2)
                     assert axis_distance(contact, C, z) <= radius + 1e-9  # on (or inside, kinked: G = H) its cylinder
-            clearance = np.inf
-            for a, b, r in checks:
-                C, z, radius = (C1, z1, r1) if r == 1 else (C2, z2, r2)
-                clearance = min(clearance, (axis_distance(a + samples * (b - a), C, z) - radius).min())
             gh = geometry._body_origin[BODY_INDEX["humerus"]]
             toward_S = np.sign((S - gh) @ z2) * z2 / np.linalg.norm(z2)
-            reach = np.nan
-            for A, B, C, z, other in ((Q1, T1, C1, z1, 2), (Q2, T2, C2, z2, 1)):
-                if not (active1 if other == 2 else active2):
-                    continue
-                X = helix_points(A, B, C, z, samples)
-                Co, zo, ro = (C2, z2, r2) if other == 2 else (C1, z1, r1)
-                gap = axis_distance(X, Co, zo) - ro
-                clearance = min(clearance, gap.min())
-                if gap.min() < -TOUCH:
-                    reach = np.nanmax([reach, ((X[gap < -TOUCH] - gh) @ toward_S).max()])
+            clearance, reach = double_cylinder_clearance((P, S, C1, z1, R1, C2, z2, R2),
+                                                         (Q1, T1, Q2, T2, active1, active2), gh)
             clearances.append(clearance)
             helix_reach.append(reach)
             kinked.append(kinks[j])
@@ -256,6 +272,41 @@ def test_where_a_path_passes_inside_a_cylinder_its_bridge_lies_beyond_the_joint(
     assert inside.any()
     assert np.nanmax(axial[inside]) < 0.0
     assert np.nanmax(helix_reach) < 0.0
+
+
+@pytest.mark.parametrize("model_name", ["default", "full"])
+def test_the_depth_a_run_reports_is_the_sampled_clearance(model_name):
+    """A run reports a path through its obstacle from :func:`glenosim.geometry.paths.double_cylinder_depths` (the
+    kernel's depth, its helices sampled at 129 points); over the workspace sweeps at 2 deg it agrees with the
+    clearance of :func:`double_cylinder_clearance` (2001 points a piece) to 0.05 mm, and it is zero where that
+    finds the path outside."""
+    from glenosim.geometry.double_cylinder import wrap_double_cylinder
+    from glenosim.geometry.monitor import PathGeometry, workspace_sweeps
+    from glenosim.geometry.paths import double_cylinder_depths
+    from glenosim.model.arrays import BODY_INDEX, OBSTACLE_DOUBLE_CYLINDER
+    from glenosim.model.load import load_model
+
+    model = load_model(model_name).with_wrapping("continuous")
+    arrays = model.arrays
+    lines = np.flatnonzero(arrays.obstacle_type == OBSTACLE_DOUBLE_CYLINDER)
+    geometry = PathGeometry(model)
+    reported, sampled = [], []
+    for _, _, qs in workspace_sweeps(2.0):
+        for q in qs:
+            geometry.at(q)
+            depth = double_cylinder_depths(geometry._body_R, geometry._body_origin, arrays)
+            for j in lines:
+                inputs = _double_cylinder_inputs(arrays, j, geometry._body_R, geometry._body_origin)
+                contacts = wrap_double_cylinder(*inputs, True)[2:]
+                clearance, _ = double_cylinder_clearance(inputs, contacts, geometry._body_origin[BODY_INDEX["humerus"]])
+                reported.append(depth[j])
+                sampled.append(max(-clearance, 0.0))
+    reported, sampled = np.array(reported), np.array(sampled)
+    print(f"{model_name}: {np.sum(sampled > TOUCH)} of {sampled.size} line poses inside, deepest "
+          f"{sampled.max() * 1e3:.2f} mm; largest difference {np.abs(reported - sampled).max() * 1e3:.4f} mm")
+    assert sampled.max() > 1e-3
+    np.testing.assert_allclose(reported, sampled, rtol=0, atol=5e-5)
+    assert np.all(reported[sampled == 0.0] <= TOUCH)
 
 
 @pytest.mark.parametrize("model_name", ["default", "full"])
@@ -345,3 +396,42 @@ def test_a_line_with_its_own_wrapping_mode_takes_that_modes_path():
     assert np.array_equal(along["mixed"].length[:, others], along["continuous"].length[:, others])
     assert np.array_equal(along["mixed"].B[:, :, others], along["continuous"].B[:, :, others])
     assert not np.allclose(along["source"].B[:, 2, lat], along["continuous"].B[:, 2, lat])
+
+
+def test_a_run_into_the_overlap_flags_where_the_path_passes_inside():
+    """A run to 150 deg of elevation in the 60 deg plane (no axial rotation from the plane-corrected neutral), where
+    the latissimus path enters the humerus cylinder's extension from about 138 deg, flags ``path_inside`` for
+    LAT_DORSI_LUMB at the output times where :func:`double_cylinder_clearance` finds its path more than 0.1 mm
+    inside (to within the depth's sampling, 0.05 mm), in the message and in summary.json; the paper's motion flags
+    none."""
+    from glenosim import Settings, simulate
+    from glenosim.geometry.double_cylinder import wrap_double_cylinder
+    from glenosim.geometry.monitor import INSIDE_THRESHOLD_M, PathGeometry, find_paths_inside
+    from glenosim.kinematics.rotations import coordinates_from_rotation, rotation_from_isb
+    from glenosim.model.arrays import BODY_INDEX
+    from glenosim.model.load import load_model
+    from glenosim.motion.library import min_jerk, paper_motion
+
+    model = load_model("default")
+    end = coordinates_from_rotation(rotation_from_isb(math.radians(60.0), math.radians(150.0), 0.0))
+    result = simulate(model, min_jerk(np.zeros(3), end, 3.0), Settings(output_step=0.02))
+    flagged = np.zeros(result.time.size, dtype=bool)
+    for run in result.paths_inside:
+        assert run["flag"] == "path_inside" and run["muscle"] == "LAT_DORSI_LUMB"
+        flagged |= (result.time >= run["start_s"]) & (result.time <= run["end_s"])
+    geometry = PathGeometry(model.with_wrapping("continuous"))
+    j = model.muscle_names.index("LAT_DORSI_LUMB")
+    depth = np.zeros(result.time.size)
+    for i, q in enumerate(result.q):
+        geometry.at(q)
+        inputs = _double_cylinder_inputs(model.arrays, j, geometry._body_R, geometry._body_origin)
+        contacts = wrap_double_cylinder(*inputs, True)[2:]
+        depth[i] = -double_cylinder_clearance(inputs, contacts, geometry._body_origin[BODY_INDEX["humerus"]])[0]
+    print(f"{flagged.sum()} of {flagged.size} output times flagged, from t = {result.time[flagged].min():.2f} s; "
+          f"sampled depth up to {depth.max() * 1e3:.2f} mm")
+    assert flagged.any() and "path_inside" in result.message
+    assert np.all(flagged[depth > INSIDE_THRESHOLD_M + 5e-5]) and not np.any(flagged[depth < INSIDE_THRESHOLD_M - 5e-5])
+    assert result.summary()["paths_inside"] == [dict(run) for run in result.paths_inside]
+    reference = paper_motion()
+    time = np.linspace(0.0, reference.duration, 721)
+    assert find_paths_inside(geometry, time, [reference(t)[0] for t in time]) == []

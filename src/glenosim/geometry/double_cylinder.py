@@ -20,7 +20,21 @@ import numpy as np
 from numba import njit
 
 from glenosim.geometry import status as st
-from glenosim.geometry._vector import add, all_finite, combine, distance, dot, norm, store, sub, unit_or_zero, vec
+from glenosim.geometry._vector import (
+    POINT_TOLERANCE,
+    add,
+    all_finite,
+    combine,
+    cross,
+    distance,
+    dot,
+    norm,
+    scale,
+    store,
+    sub,
+    unit_or_zero,
+    vec,
+)
 from glenosim.geometry.cylinder import (
     axial_input_fault,
     axial_split,
@@ -35,6 +49,7 @@ FIXED_POINT_TOLERANCE = 1e-10  # m (the source's 1e-7 mm)
 FIXED_POINT_MAX_PASSES = 200
 # Continuous mode: a straight piece may come this far inside a cylinder (rounding at a tangent point), m.
 CLEARANCE_TOLERANCE = 1e-9
+DEPTH_HELIX_SAMPLES = 128  # intervals of a helix where double_cylinder_depth measures it against the other cylinder
 # Aitken-type extrapolation of H after two plain passes with the same active flags whose steps are parallel
 # (cos^2 of their angle at least this) and shrink by a steady ratio of at most this.
 EXTRAPOLATION_ALIGNMENT = 0.98
@@ -169,17 +184,28 @@ def double_cylinder_source(P, S, C1, z1, R1, C2, z2, R2, first=None):  # noqa: C
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
+def _segment_offsets(a, b, C, z):
+    """``(u, d)``: the offset of a from the unit axis ``z`` through C and the part of b - a normal to it (m)."""
+    u = combine(1.0, sub(a, C), -dot(sub(a, C), z), z)
+    d = sub(b, a)
+    return u, combine(1.0, d, -dot(d, z), z)
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _closest_to_axis(u, d):
+    """The segment's smallest distance from the axis, from :func:`_segment_offsets` (m)."""
+    dd = dot(d, d)
+    t = min(max(-dot(u, d) / dd, 0.0), 1.0) if dd > 0.0 else 0.0
+    return norm(combine(1.0, u, t, d))
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _cylinder_penetration(a, b, C, z, r):
     """How deep the segment a -> b comes inside the infinite cylinder of radius ``r`` about the unit axis ``z``
     through C (tuples, m), negative when it stays outside.  As the radius safeguard does for a wrap, the radius
     is first reduced to the distance of a or b from the axis where that is smaller."""
-    u = combine(1.0, sub(a, C), -dot(sub(a, C), z), z)
-    d = sub(b, a)
-    d = combine(1.0, d, -dot(d, z), z)
-    r = min(r, norm(u), norm(combine(1.0, u, 1.0, d)))
-    dd = dot(d, d)
-    t = min(max(-dot(u, d) / dd, 0.0), 1.0) if dd > 0.0 else 0.0
-    return r - norm(combine(1.0, u, t, d))
+    u, d = _segment_offsets(a, b, C, z)
+    return min(r, norm(u), norm(combine(1.0, u, 1.0, d))) - _closest_to_axis(u, d)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
@@ -306,3 +332,67 @@ def wrap_double_cylinder(P, S, C1, z1, R1, C2, z2, R2, continuous=False):
     for i in range(4):
         store(points[i], contacts[i])
     return status, length, points[0], points[1], points[2], points[3], a1, a2
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _segment_depth(a, b, C, z, r):
+    """How deep the segment a -> b comes inside the cylinder of radius ``r`` about the unit axis ``z`` through C,
+    the radius not reduced (m, negative outside)."""
+    u, d = _segment_offsets(a, b, C, z)
+    return r - _closest_to_axis(u, d)
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _helix_depth(A, B, C, z, C_other, z_other, r_other):
+    """How deep the helix from A to B on the cylinder about the unit axis ``z`` through C, the short way round (a
+    wrap's arc, at most 180 deg), comes inside the other cylinder (radius ``r_other``), sampled at
+    ``DEPTH_HELIX_SAMPLES + 1`` points (m, negative outside)."""
+    ha, pa, ra = axial_split(sub(A, C), z)
+    hb, pb, _ = axial_split(sub(B, C), z)
+    if ra <= POINT_TOLERANCE:
+        return -math.inf
+    e = scale(1.0 / ra, pa)
+    f = cross(z, e)
+    angle = math.atan2(dot(pb, f), dot(pb, e))
+    worst = -math.inf
+    for k in range(DEPTH_HELIX_SAMPLES + 1):
+        s = k / DEPTH_HELIX_SAMPLES
+        X = add(combine(ra * math.cos(s * angle), e, ra * math.sin(s * angle), f), scale(ha + s * (hb - ha), z))
+        worst = max(worst, r_other - axial_split(sub(add(C, X), C_other), z_other)[2])
+    return worst
+
+
+@njit(cache=True, error_model="numpy")
+def double_cylinder_depth(P, S, C1, z1, R1, C2, z2, R2, continuous):
+    """How deep the double-cylinder path P -> S (tuples, one frame, m; the mode's path) comes inside one of its
+    cylinders, m; 0 where it stays outside or the wrap fails.  Its straight pieces are measured against the
+    cylinders next to them as the continuous mode's admissibility test does (:func:`_pieces_clear`), but with the
+    radii reduced only to the distance of each cylinder's own fixed end (P for U, S for V), not to that of a
+    contact point inside it; each helix is sampled against the other cylinder (:func:`_helix_depth`).  Where the
+    two cylinders overlap (docs/wrapping.md) this is how far the path passes through one of them."""
+    fault1, u1 = axial_input_fault(P, S, C1, z1, R1)
+    fault2, u2 = axial_input_fault(P, S, C2, z2, R2)
+    if fault1 or fault2:
+        return 0.0
+    status, _, points, _, active1, active2 = double_cylinder_absolute(P, S, C1, z1, R1, C2, z2, R2, continuous)
+    if status < 0:
+        return 0.0
+    q1, t1, q2, t2 = points
+    r1 = min(abs(R1), axial_split(sub(P, C1), u1)[2])
+    r2 = min(abs(R2), axial_split(sub(S, C2), u2)[2])
+    if active1 and active2:
+        depth = max(_segment_depth(P, q1, C1, u1, r1), _segment_depth(t1, q2, C1, u1, r1),
+                    _segment_depth(t1, q2, C2, u2, r2), _segment_depth(t2, S, C2, u2, r2))
+    elif active1:
+        depth = max(_segment_depth(P, q1, C1, u1, r1), _segment_depth(t1, S, C1, u1, r1),
+                    _segment_depth(t1, S, C2, u2, r2))
+    elif active2:
+        depth = max(_segment_depth(P, q2, C1, u1, r1), _segment_depth(P, q2, C2, u2, r2),
+                    _segment_depth(t2, S, C2, u2, r2))
+    else:
+        depth = max(_segment_depth(P, S, C1, u1, r1), _segment_depth(P, S, C2, u2, r2))
+    if active1:
+        depth = max(depth, _helix_depth(q1, t1, C1, u1, C2, u2, r2))
+    if active2:
+        depth = max(depth, _helix_depth(q2, t2, C2, u2, C1, u1, r1))
+    return max(depth, 0.0)

@@ -1,4 +1,4 @@
-"""Muscle paths along a motion: lengths, moment arms, wrap status and path-length jumps.
+"""Muscle paths along a motion: lengths, moment arms, wrap status, path-length jumps, and paths through an obstacle.
 
 A taut rope's length is continuous in the pose, so a jump in a path length is the artefact of a wrapping rule
 (docs/wrapping.md).  :func:`find_path_jumps` finds them between consecutive poses of a motion: where a length
@@ -7,6 +7,10 @@ changes by more than :data:`JUMP_THRESHOLD_M` between two poses, the interval is
 continuous change: no jump) or confined to an interval 2^-:data:`JUMP_BISECTIONS` of the original (a jump, of
 the size of that last change).  A continuous path is never flagged, whatever the spacing of the poses, and a
 jump is reported with its own size, not with the motion between the poses around it.
+
+Where the thorax and humerus cylinders of a double-cylinder line overlap (above about 137 deg of elevation for
+the shipped models, docs/wrapping.md), no rule of the kernel keeps the path outside both: :func:`find_paths_inside`
+reports where a path passes inside one of its cylinders by more than :data:`INSIDE_THRESHOLD_M`.
 
 Frames and units: coordinates q (rad, :data:`~glenosim.kinematics.rotations.COORDINATE_NAMES`), lengths (m),
 moment arms ``B = E^T W`` about the coordinates (m per rad, girdle held still, so ``B = -dL/dq`` for the arm
@@ -17,13 +21,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from glenosim.geometry.paths import evaluate, moment_arm_matrix
+from glenosim.geometry.paths import double_cylinder_depths, evaluate, moment_arm_matrix
 from glenosim.kinematics.girdle import kinematics_arrays, shoulder_pose
 from glenosim.kinematics.rotations import coordinates_from_rotation, partial_angular_velocities, rotation_from_isb
+from glenosim.model.arrays import OBSTACLE_DOUBLE_CYLINDER
 from glenosim.model.spec import Model
 
 JUMP_THRESHOLD_M = 1e-3  # a path-length change above this between neighbouring poses is examined, m
 JUMP_BISECTIONS = 30  # halvings of an interval before a change that stays above the threshold counts as a jump
+INSIDE_THRESHOLD_M = 1e-4  # a path this far inside one of its double-cylinder obstacles is reported, m
 
 # The physiological workspace of the continuity sweeps, ISB humerothoracic angles (deg): plane of elevation,
 # elevation, and axial rotation from the plane-corrected neutral (axial angle = value - plane).
@@ -51,6 +57,25 @@ class PathJump:
         return f"{self.muscle} at t = {self.time:.4g} s ({self.size * 1e3:+.1f} mm)"
 
 
+@dataclass(frozen=True)
+class PathInside:
+    """One muscle's path inside one of its double-cylinder obstacles at the consecutive samples from ``start`` to
+    ``end`` (s), by up to ``depth`` (m)."""
+
+    muscle: str
+    start: float
+    end: float
+    depth: float
+
+    def as_dict(self) -> dict:
+        return {"flag": "path_inside", "muscle": self.muscle, "start_s": self.start, "end_s": self.end,
+                "depth_m": self.depth}
+
+    def text(self) -> str:
+        when = f"{self.start:.4g} s" if self.start == self.end else f"{self.start:.4g}-{self.end:.4g} s"
+        return f"{self.muscle} at t = {when} (up to {self.depth * 1e3:.1f} mm)"
+
+
 class PathGeometry:
     """Muscle geometry of ``model`` as a function of the coordinates q (girdle from the model's rhythm)."""
 
@@ -61,13 +86,23 @@ class PathGeometry:
         self._J, self._bias = np.empty((3, 3)), np.empty(3)
         self._girdle_rate, self._elevation_gradient = np.empty((4, 2, 3)), np.empty(3)
 
-    def at(self, q):
-        """:class:`~glenosim.geometry.paths.MuscleGeometry` and B (3, n, m) at coordinates q (rad)."""
+    def _pose(self, q):
         q = np.ascontiguousarray(q, dtype=np.float64)
         shoulder_pose(self._kin, q, np.zeros(3), self._body_R, self._body_origin, self._J, self._bias,
                       self._girdle_rate, self._elevation_gradient)
+        return q
+
+    def at(self, q):
+        """:class:`~glenosim.geometry.paths.MuscleGeometry` and B (3, n, m) at coordinates q (rad)."""
+        q = self._pose(q)
         g = evaluate(self._body_R, self._body_origin, self.model.arrays)
         return g, moment_arm_matrix(partial_angular_velocities(q), g.arm)
+
+    def depth(self, q) -> np.ndarray:
+        """(n,) m: how deep each double-cylinder path passes inside one of its cylinders at coordinates q (rad;
+        :func:`~glenosim.geometry.paths.double_cylinder_depths`)."""
+        self._pose(q)
+        return double_cylinder_depths(self._body_R, self._body_origin, self.model.arrays)
 
     def length(self, q) -> np.ndarray:
         return self.at(q)[0].length
@@ -166,3 +201,22 @@ def _bisect(geometry, qa, qb, la, lb, j, threshold):
         if abs(lb - la) <= threshold:
             return None
     return 0.5 * (lo + hi), float(lb - la)
+
+
+def find_paths_inside(geometry: PathGeometry, time, q_samples, *,
+                      threshold: float = INSIDE_THRESHOLD_M) -> list[PathInside]:
+    """Per muscle, each run of consecutive poses ``q_samples`` (k, 3, rad) at ``time`` (k,, s) where its path passes
+    more than ``threshold`` (m) inside one of its double-cylinder obstacles, in time order of their starts."""
+    lines = np.flatnonzero(geometry.model.arrays.obstacle_type == OBSTACLE_DOUBLE_CYLINDER)
+    if not lines.size or not len(time):
+        return []
+    depth = np.array([geometry.depth(q) if np.all(np.isfinite(q)) else np.zeros(geometry.model.n_muscles)
+                      for q in np.asarray(q_samples, dtype=float)])
+    found = []
+    for j in lines:
+        inside = depth[:, j] > threshold
+        edges = np.flatnonzero(np.diff(np.r_[0, inside.astype(np.int8), 0]))
+        for a, b in zip(edges[::2], edges[1::2] - 1):
+            found.append(PathInside(geometry.model.muscle_names[j], float(time[a]), float(time[b]),
+                                    float(depth[a:b + 1, j].max())))
+    return sorted(found, key=lambda inside: inside.start)

@@ -32,7 +32,7 @@ from numba import njit
 from glenosim.geometry import status as st
 from glenosim.geometry._vector import POINT_TOLERANCE, add, cross, distance, dot, norm, scale, straight_result, sub
 from glenosim.geometry.cylinder import cylinder_absolute
-from glenosim.geometry.double_cylinder import double_cylinder_absolute
+from glenosim.geometry.double_cylinder import double_cylinder_absolute, double_cylinder_depth
 from glenosim.geometry.sphere import sphere_absolute
 from glenosim.geometry.stub import stub_absolute
 from glenosim.model.arrays import (
@@ -448,6 +448,24 @@ def evaluate(body_R, body_origin, arrays: MuscleArrays, girdle_rate=None) -> Mus
     return out
 
 
+def _double_cylinder_inputs(body_R, body_origin, arrays: MuscleArrays, j):
+    """``(P, S, C1, z1, R1, C2, z2, R2)`` of muscle j's double-cylinder wrap in one pose (tuples, thorax frame, m)."""
+    pb = arrays.point_body
+
+    def at(k):
+        return tuple(body_R[pb[j, k]] @ arrays.point_local[j, k] + body_origin[pb[j, k]])
+
+    P = at(POINT_VIA_A) if pb[j, POINT_VIA_A] >= 0 else at(POINT_ORIGIN)
+    S = at(POINT_VIA_B) if pb[j, POINT_VIA_B] >= 0 else at(POINT_INSERTION)
+    b0, b1 = arrays.obstacle_body[j]
+    C1 = tuple(body_R[b0] @ arrays.obstacle_centre[j, 0] + body_origin[b0])
+    z1 = tuple(body_R[b0] @ arrays.obstacle_axis[j, 0])
+    C2 = tuple(body_R[b1] @ arrays.obstacle_centre[j, 1] + body_origin[b1])
+    z2 = tuple(body_R[b1] @ arrays.obstacle_axis[j, 1])
+    R1, R2 = arrays.obstacle_radius[j]
+    return P, S, C1, z1, float(R1), C2, z2, float(R2)
+
+
 def kinked_double_cylinder(body_R, body_origin, arrays: MuscleArrays) -> np.ndarray:
     """(n,) bool: the muscles whose double-cylinder wrap has its bridge end inside the other cylinder in this pose
     (thorax frame as :func:`muscle_geometry`), where the path has a kink at H and :func:`muscle_geometry` takes the
@@ -455,25 +473,44 @@ def kinked_double_cylinder(body_R, body_origin, arrays: MuscleArrays) -> np.ndar
     body_R = np.asarray(body_R, dtype=float)
     body_origin = np.asarray(body_origin, dtype=float)
     out = np.zeros(len(arrays.obstacle_type), dtype=bool)
-    pb = arrays.point_body
-
-    def at(j, k):
-        return tuple(body_R[pb[j, k]] @ arrays.point_local[j, k] + body_origin[pb[j, k]])
-
     for j in np.flatnonzero(arrays.obstacle_type == OBSTACLE_DOUBLE_CYLINDER):
-        P = at(j, POINT_VIA_A) if pb[j, POINT_VIA_A] >= 0 else at(j, POINT_ORIGIN)
-        S = at(j, POINT_VIA_B) if pb[j, POINT_VIA_B] >= 0 else at(j, POINT_INSERTION)
-        b0, b1 = arrays.obstacle_body[j]
-        C1 = tuple(body_R[b0] @ arrays.obstacle_centre[j, 0] + body_origin[b0])
-        z1 = tuple(body_R[b0] @ arrays.obstacle_axis[j, 0])
-        C2 = tuple(body_R[b1] @ arrays.obstacle_centre[j, 1] + body_origin[b1])
-        z2 = tuple(body_R[b1] @ arrays.obstacle_axis[j, 1])
-        R1, R2 = arrays.obstacle_radius[j]
+        P, S, C1, z1, R1, C2, z2, R2 = _double_cylinder_inputs(body_R, body_origin, arrays, j)
         code, _, contacts, _, active1, active2 = double_cylinder_absolute(
             P, S, C1, z1, R1, C2, z2, R2, arrays.wrapping[j] == WRAPPING_CONTINUOUS)
         out[j] = bool(code == st.WRAPPED_RADIUS_REDUCED and active1 and active2
                       and _bridge_end_inside(contacts, C1, z1, R1, C2, z2, R2, P, S))
     return out
+
+
+def double_cylinder_depths(body_R, body_origin, arrays: MuscleArrays) -> np.ndarray:
+    """(n,) m: how deep each muscle's double-cylinder path passes inside one of its cylinders in this pose
+    (:func:`glenosim.geometry.double_cylinder.double_cylinder_depth`, the line's own wrapping mode); 0 for the other
+    lines."""
+    out = np.empty(len(arrays.obstacle_type))
+    _double_cylinder_depths_into(np.ascontiguousarray(body_R, dtype=np.float64),
+                                 np.ascontiguousarray(body_origin, dtype=np.float64), arrays, out)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _double_cylinder_depths_into(body_R, body_origin, arrays, out):
+    pb = arrays.point_body
+    local = arrays.point_local
+    for j in range(out.shape[0]):
+        out[j] = 0.0
+        if arrays.obstacle_type[j] != OBSTACLE_DOUBLE_CYLINDER:
+            continue
+        k_P = POINT_VIA_A if pb[j, POINT_VIA_A] >= 0 else POINT_ORIGIN
+        k_S = POINT_VIA_B if pb[j, POINT_VIA_B] >= 0 else POINT_INSERTION
+        b0, b1 = arrays.obstacle_body[j, 0], arrays.obstacle_body[j, 1]
+        out[j] = double_cylinder_depth(
+            _body_point(body_R, body_origin, pb[j, k_P], local, j, k_P),
+            _body_point(body_R, body_origin, pb[j, k_S], local, j, k_S),
+            _body_point(body_R, body_origin, b0, arrays.obstacle_centre, j, 0),
+            _body_vector(body_R, b0, arrays.obstacle_axis, j, 0), arrays.obstacle_radius[j, 0],
+            _body_point(body_R, body_origin, b1, arrays.obstacle_centre, j, 1),
+            _body_vector(body_R, b1, arrays.obstacle_axis, j, 1), arrays.obstacle_radius[j, 1],
+            arrays.wrapping[j] == WRAPPING_CONTINUOUS)
 
 
 @njit(cache=True)

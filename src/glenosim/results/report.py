@@ -143,6 +143,12 @@ def run_table(result) -> str:
                   f"{s['settings'].get('wrapping', '?')}{own}): {shown}{more}"]
     else:
         lines += ["path lengths: no jumps"]
+    inside = s.get("paths_inside", [])
+    if inside:
+        muscles = dict.fromkeys(run["muscle"] for run in inside)
+        shown = "; ".join(_inside_text(name, [run for run in inside if run["muscle"] == name]) for name in muscles)
+        lines += [f"path_inside: paths inside their thorax or humerus cylinder, where the two overlap "
+                  f"(docs/wrapping.md): {shown}"]
     peaks = {name: value for name, value in s["reserve_peak_Nm"].items() if value}
     samples = s["counters"].get("reserve_samples")
     if peaks or samples:
@@ -165,6 +171,15 @@ def run_table(result) -> str:
               + (f"; compiling the numerical core took {compiled:.0f} s more (first run only)"
                  if compiled is not None and compiled >= 0.5 else "")]
     return "\n".join(lines)
+
+
+def _inside_text(muscle: str, runs: list) -> str:
+    """``MUSCLE up to D mm at t = a-b s`` (and how many more intervals) from its ``path_inside`` flags."""
+    first = runs[0]
+    when = (f"{first['start_s']:.4g} s" if first["start_s"] == first["end_s"]
+            else f"{first['start_s']:.4g}-{first['end_s']:.4g} s")
+    more = f" and {len(runs) - 1} more interval{'s' if len(runs) > 2 else ''}" if len(runs) > 1 else ""
+    return f"{muscle} up to {max(run['depth_m'] for run in runs) * 1e3:.1f} mm at t = {when}{more}"
 
 
 def _reachability_line(reach: dict) -> str:

@@ -146,7 +146,8 @@ class Result:
     (k, 4, 3, 3) and ``body_origin`` (k, 4, 3) m, the bone poses (:data:`BODY_NAMES` order; rotations body to
     thorax, columns the body axes; origins in the thorax frame, the humerus origin at the GH centre).
     Each entry of ``path_jumps`` is a ``path_jump`` flag (muscle, time_s, size_m; :mod:`glenosim.geometry.monitor`),
-    stored as a JSON-ready mapping.
+    each of ``paths_inside`` a ``path_inside`` flag (muscle, start_s, end_s, depth_m: a path through one of its
+    double-cylinder obstacles), stored as JSON-ready mappings.
     ``unreachable_torque`` (k, 3) N m, the part of the demanded generalized torque that no non-negative muscle
     forces can produce (:mod:`glenosim.control.feasibility`; zero where the torque is reachable);
     ``strength_factor`` (k,), at output times with a reserve and a reachable torque the least factor on every
@@ -178,6 +179,7 @@ class Result:
     body_origin: np.ndarray | None = None
     muscle_force_max: np.ndarray | None = None
     path_jumps: tuple = ()  # path-length jumps: mappings with muscle, time_s, size_m (glenosim.geometry.monitor)
+    paths_inside: tuple = ()  # paths through an obstacle: mappings with muscle, start_s, end_s, depth_m
     joint_force_glenoid: np.ndarray | None = None
     stability_ratio: np.ndarray | None = None
     stability_slack_used: np.ndarray | None = None
@@ -223,6 +225,7 @@ class Result:
         put(self, "settings", _plain("settings", self.settings, mapping=True))
         put(self, "provenance", _plain("provenance", self.provenance, mapping=True))
         put(self, "path_jumps", tuple(_plain("path_jumps", jump, mapping=True) for jump in self.path_jumps))
+        put(self, "paths_inside", tuple(_plain("paths_inside", run, mapping=True) for run in self.paths_inside))
         put(self, "_has_stability", self.stability_ratio is not None and self.joint_force_glenoid is not None)
         if self.stability_slack_used is None:
             put(self, "stability_slack_used", np.zeros(k))
@@ -380,6 +383,7 @@ class Result:
             "counters": counters,
             "files": {TABLE_FILE: TABLE_DESCRIPTION},
             "path_jumps": [dict(jump) for jump in self.path_jumps],
+            "paths_inside": [dict(run) for run in self.paths_inside],
             "settings": self.settings,
             "provenance": self.provenance,
         }
@@ -620,6 +624,7 @@ def _read_run_folder(cls, folder: Path):
         body_R=body_R, body_origin=body_origin,
         muscle_force_max=None if force_max is None else [force_max[name] for name in muscles],
         path_jumps=tuple(summary.get("path_jumps", ())),
+        paths_inside=tuple(summary.get("paths_inside", ())),
         reserve_threshold_Nm=summary.get("reserve_threshold_Nm", RESERVE_THRESHOLD_NM),
         flags=tuple(summary.get("flags", ())),
     )

@@ -17,7 +17,13 @@ from glenosim.control.stability import glenoid_components, glenoid_frame, stabil
 from glenosim.dynamics.joint_reaction import angle_to_axis
 from glenosim.engine.outputs import sample_outputs
 from glenosim.engine.system import control_layout
-from glenosim.geometry.monitor import JUMP_THRESHOLD_M, PathGeometry, find_path_jumps
+from glenosim.geometry.monitor import (
+    INSIDE_THRESHOLD_M,
+    JUMP_THRESHOLD_M,
+    PathGeometry,
+    find_path_jumps,
+    find_paths_inside,
+)
 from glenosim.kinematics.rotations import COORDINATE_NAMES
 from glenosim.model.load import model_label
 from glenosim.results.result import OUTSIDE_RATIO_TOL, RESERVE_THRESHOLD_NM, Result
@@ -60,11 +66,13 @@ def assemble(model, reference, system, settings, t, xs, us, status, message, cou
     qp_bad = (us[:, layout["qp_status_ff"]] != QP_OK) | (us[:, layout["qp_status_fb"]] != QP_OK)
     reserve_samples = int(np.sum(np.abs(reserve).max(axis=1) > RESERVE_THRESHOLD_NM)) if k else 0
     qp_in_plant = counters["rhs_calls"] if system.hold_feedback else 0  # the per-stage feedforward
-    jumps = find_path_jumps(PathGeometry(model), t, xs[:, :3], out.length)
+    geometry = PathGeometry(model)
+    jumps = find_path_jumps(geometry, t, xs[:, :3], out.length)
+    inside = find_paths_inside(geometry, t, xs[:, :3])
     counters.update(stability_slack_samples=int(slack_used.sum()))
     counters.update(qp_calls=counters["controller_calls"] * (1 if settings.controller == "ff" else 2) + qp_in_plant,
                     qp_nonzero_status_samples=int(qp_bad.sum()), reserve_samples=reserve_samples,
-                    wrap_failures=wrap_failures, path_jumps=len(jumps))
+                    wrap_failures=wrap_failures, path_jumps=len(jumps), paths_inside=len(inside))
     flags = []  # most severe first: a failed wrap makes the geometry approximate, reserves keep it exact
     if wrap_failures:
         flags.append(("wrap_failed", f"{wrap_failures} muscle wraps failed at output times; a straight line was "
@@ -93,6 +101,10 @@ def assemble(model, reference, system, settings, t, xs, us, status, message, cou
     if jumps:  # a warning: the geometry is the model's, the status stays
         message += (f"; path_jump: {len(jumps)} path-length jumps above {JUMP_THRESHOLD_M * 1e3:g} mm between output "
                     f"times (wrapping {model.wrapping_label}), first {jumps[0].text()}")
+    if inside:  # a warning too: the model's obstacles overlap there and no rule keeps the path outside both
+        message += (f"; path_inside: a muscle path passes more than {INSIDE_THRESHOLD_M * 1e3:g} mm inside its "
+                    f"thorax or humerus cylinder, where the two overlap (docs/wrapping.md), in {len(inside)} "
+                    f"interval{'s' if len(inside) > 1 else ''} of output times, first {inside[0].text()}")
     provenance = {
         "glenosim_version": __version__, "model_name": model.name, "model_label": model_label(model),
         "model_path": model.path,
@@ -120,6 +132,7 @@ def assemble(model, reference, system, settings, t, xs, us, status, message, cou
         girdle_power=out.girdle_power, body_R=out.body_R, body_origin=out.body_origin,
         muscle_force_max=system.force_max,
         path_jumps=tuple(jump.as_dict() for jump in jumps),
+        paths_inside=tuple(run.as_dict() for run in inside),
         unreachable_torque=unreachable, strength_factor=strength,
     )
 
