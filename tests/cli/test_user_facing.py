@@ -133,6 +133,20 @@ def test_path_jumps_are_marked_in_their_muscle_panel(saturating_run):
     assert "Orange dots: path-length jumps." in forces._suptitle.get_text()
 
 
+def test_paths_inside_a_cylinder_are_shaded_in_their_muscle_panel(saturating_run):
+    """Where a result carries path_inside flags (muscle, start_s, end_s, depth_m), the muscle's panel shades each
+    stretch and its title gives the depth."""
+    import dataclasses
+
+    r = dataclasses.replace(saturating_run)
+    object.__setattr__(r, "paths_inside", ({"muscle": "SUPRA", "start_s": 1.0, "end_s": 1.5, "depth_m": 0.006},))
+    forces = figures._muscle_forces(r)
+    panel = next(ax for ax in forces.axes if ax.get_title().startswith("SUPRA"))
+    assert panel.get_title().endswith("path 6 mm inside (shaded)")
+    assert [tuple(patch.get_x() + np.array([0.0, patch.get_width()])) for patch in panel.patches] == [(1.0, 1.5)]
+    assert "Purple: the path passes inside a wrapping cylinder." in forces._suptitle.get_text()
+
+
 def test_isb_angles_of_the_paper_end_pose():
     from glenosim.motion.library import PAPER_END_ISB, paper_end_pose
 

@@ -177,6 +177,11 @@ def _muscle_forces(result):
             ax.axvline(jump["time_s"], color="tab:orange", lw=1.0, ls=":")
         if own_jumps:
             note += f", {len(own_jumps)} path jump{'s' if len(own_jumps) > 1 else ''}"
+        own_inside = [run for run in getattr(result, "paths_inside", ()) if run.get("muscle") == name]
+        for run in own_inside:  # path_inside flags: the path passes through one of its cylinders
+            ax.axvspan(run["start_s"], run["end_s"], color="tab:purple", alpha=0.25, lw=0)
+        if own_inside:
+            note += f", path {max(run['depth_m'] for run in own_inside) * 1e3:.0f} mm inside (shaded)"
         ax.set_ylim(-0.03 * top, top)
         _mark_end(ax, result)
         ax.set_title(f"{name}: {note}", fontsize=9)
@@ -191,6 +196,8 @@ def _muscle_forces(result):
     marks = " Red dashes: upper bound F_max; red ticks: samples at it." if saturated is not None else ""
     if jumps:
         marks += " Orange dots: path-length jumps."
+    if getattr(result, "paths_inside", ()):
+        marks += " Purple: the path passes inside a wrapping cylinder."
     fig.suptitle(_title(result, "Muscle forces, feedforward + feedback (each panel on its own scale)." + marks))
     return fig
 
