@@ -274,12 +274,12 @@ def test_where_a_path_passes_inside_a_cylinder_its_bridge_lies_beyond_the_joint(
     assert np.nanmax(helix_reach) < 0.0
 
 
-@pytest.mark.parametrize("model_name", ["default", "full"])
-def test_the_depth_a_run_reports_is_the_sampled_clearance(model_name):
+@pytest.mark.parametrize("model_name, step_deg", [("default", 2.0), ("full", 4.0)])
+def test_the_depth_a_run_reports_is_the_sampled_clearance(model_name, step_deg):
     """A run reports a path through its obstacle from :func:`glenosim.geometry.paths.double_cylinder_depths` (the
-    kernel's depth, its helices sampled at 129 points); over the workspace sweeps at 2 deg it agrees with the
-    clearance of :func:`double_cylinder_clearance` (2001 points a piece) to 0.05 mm, and it is zero where that
-    finds the path outside."""
+    kernel's depth: the deepest of 65 points of a helix, refined by a golden-section search); over the workspace
+    sweeps it agrees with the clearance of :func:`double_cylinder_clearance` (2001 points a piece) to 1 um, and it
+    is zero where that finds the path outside."""
     from glenosim.geometry.double_cylinder import wrap_double_cylinder
     from glenosim.geometry.monitor import PathGeometry, workspace_sweeps
     from glenosim.geometry.paths import double_cylinder_depths
@@ -291,7 +291,7 @@ def test_the_depth_a_run_reports_is_the_sampled_clearance(model_name):
     lines = np.flatnonzero(arrays.obstacle_type == OBSTACLE_DOUBLE_CYLINDER)
     geometry = PathGeometry(model)
     reported, sampled = [], []
-    for _, _, qs in workspace_sweeps(2.0):
+    for _, _, qs in workspace_sweeps(step_deg):
         for q in qs:
             geometry.at(q)
             depth = double_cylinder_depths(geometry._body_R, geometry._body_origin, arrays)
@@ -305,7 +305,7 @@ def test_the_depth_a_run_reports_is_the_sampled_clearance(model_name):
     print(f"{model_name}: {np.sum(sampled > TOUCH)} of {sampled.size} line poses inside, deepest "
           f"{sampled.max() * 1e3:.2f} mm; largest difference {np.abs(reported - sampled).max() * 1e3:.4f} mm")
     assert sampled.max() > 1e-3
-    np.testing.assert_allclose(reported, sampled, rtol=0, atol=5e-5)
+    np.testing.assert_allclose(reported, sampled, rtol=0, atol=1e-6)
     assert np.all(reported[sampled == 0.0] <= TOUCH)
 
 
@@ -402,8 +402,7 @@ def test_a_run_into_the_overlap_flags_where_the_path_passes_inside():
     """A run to 150 deg of elevation in the 60 deg plane (no axial rotation from the plane-corrected neutral), where
     the latissimus path enters the humerus cylinder's extension from about 138 deg, flags ``path_inside`` for
     LAT_DORSI_LUMB at the output times where :func:`double_cylinder_clearance` finds its path more than 0.1 mm
-    inside (to within the depth's sampling, 0.05 mm), in the message and in summary.json; the paper's motion flags
-    none."""
+    inside (to within 1 um), in the message and in summary.json; the paper's motion flags none."""
     from glenosim import Settings, simulate
     from glenosim.geometry.double_cylinder import wrap_double_cylinder
     from glenosim.geometry.monitor import INSIDE_THRESHOLD_M, PathGeometry, find_paths_inside
@@ -430,7 +429,7 @@ def test_a_run_into_the_overlap_flags_where_the_path_passes_inside():
     print(f"{flagged.sum()} of {flagged.size} output times flagged, from t = {result.time[flagged].min():.2f} s; "
           f"sampled depth up to {depth.max() * 1e3:.2f} mm")
     assert flagged.any() and "path_inside" in result.message
-    assert np.all(flagged[depth > INSIDE_THRESHOLD_M + 5e-5]) and not np.any(flagged[depth < INSIDE_THRESHOLD_M - 5e-5])
+    assert np.all(flagged[depth > INSIDE_THRESHOLD_M + 1e-6]) and not np.any(flagged[depth < INSIDE_THRESHOLD_M - 1e-6])
     assert result.summary()["paths_inside"] == [dict(run) for run in result.paths_inside]
     reference = paper_motion()
     time = np.linspace(0.0, reference.duration, 721)

@@ -49,7 +49,8 @@ FIXED_POINT_TOLERANCE = 1e-10  # m (the source's 1e-7 mm)
 FIXED_POINT_MAX_PASSES = 200
 # Continuous mode: a straight piece may come this far inside a cylinder (rounding at a tangent point), m.
 CLEARANCE_TOLERANCE = 1e-9
-DEPTH_HELIX_SAMPLES = 128  # intervals of a helix where double_cylinder_depth measures it against the other cylinder
+DEPTH_HELIX_SAMPLES = 64  # intervals of a helix where double_cylinder_depth measures it against the other cylinder
+DEPTH_REFINEMENTS = 30  # golden-section steps around the deepest of those points
 # Aitken-type extrapolation of H after two plain passes with the same active flags whose steps are parallel
 # (cos^2 of their angle at least this) and shrink by a steady ratio of at most this.
 EXTRAPOLATION_ALIGNMENT = 0.98
@@ -343,10 +344,19 @@ def _segment_depth(a, b, C, z, r):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
+def _helix_point_depth(fraction, ha, hb, ra, e, f, angle, C, z, C_other, z_other, r_other):
+    """How deep the point ``fraction`` of the way along a helix (:func:`_helix_depth`) lies inside the other
+    cylinder (m, negative outside)."""
+    turn = fraction * angle
+    X = add(combine(ra * math.cos(turn), e, ra * math.sin(turn), f), scale(ha + fraction * (hb - ha), z))
+    return r_other - axial_split(sub(add(C, X), C_other), z_other)[2]
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _helix_depth(A, B, C, z, C_other, z_other, r_other):
     """How deep the helix from A to B on the cylinder about the unit axis ``z`` through C, the short way round (a
-    wrap's arc, at most 180 deg), comes inside the other cylinder (radius ``r_other``), sampled at
-    ``DEPTH_HELIX_SAMPLES + 1`` points (m, negative outside)."""
+    wrap's arc, at most 180 deg), comes inside the other cylinder (radius ``r_other``; m, negative outside): the
+    deepest of ``DEPTH_HELIX_SAMPLES + 1`` points, refined by a golden-section search over the intervals beside it."""
     ha, pa, ra = axial_split(sub(A, C), z)
     hb, pb, _ = axial_split(sub(B, C), z)
     if ra <= POINT_TOLERANCE:
@@ -354,12 +364,24 @@ def _helix_depth(A, B, C, z, C_other, z_other, r_other):
     e = scale(1.0 / ra, pa)
     f = cross(z, e)
     angle = math.atan2(dot(pb, f), dot(pb, e))
-    worst = -math.inf
+    best, at = -math.inf, 0
     for k in range(DEPTH_HELIX_SAMPLES + 1):
-        s = k / DEPTH_HELIX_SAMPLES
-        X = add(combine(ra * math.cos(s * angle), e, ra * math.sin(s * angle), f), scale(ha + s * (hb - ha), z))
-        worst = max(worst, r_other - axial_split(sub(add(C, X), C_other), z_other)[2])
-    return worst
+        depth = _helix_point_depth(k / DEPTH_HELIX_SAMPLES, ha, hb, ra, e, f, angle, C, z, C_other, z_other, r_other)
+        if depth > best:
+            best, at = depth, k
+    lo = max(at - 1, 0) / DEPTH_HELIX_SAMPLES
+    hi = min(at + 1, DEPTH_HELIX_SAMPLES) / DEPTH_HELIX_SAMPLES
+    golden = 0.5 * (math.sqrt(5.0) - 1.0)
+    for _ in range(DEPTH_REFINEMENTS):
+        a = hi - golden * (hi - lo)
+        b = lo + golden * (hi - lo)
+        if (_helix_point_depth(a, ha, hb, ra, e, f, angle, C, z, C_other, z_other, r_other)
+                >= _helix_point_depth(b, ha, hb, ra, e, f, angle, C, z, C_other, z_other, r_other)):
+            hi = b
+        else:
+            lo = a
+    refined = _helix_point_depth(0.5 * (lo + hi), ha, hb, ra, e, f, angle, C, z, C_other, z_other, r_other)
+    return max(best, refined)
 
 
 @njit(cache=True, error_model="numpy")
@@ -368,7 +390,7 @@ def double_cylinder_depth(P, S, C1, z1, R1, C2, z2, R2, continuous):
     cylinders, m; 0 where it stays outside or the wrap fails.  Its straight pieces are measured against the
     cylinders next to them as the continuous mode's admissibility test does (:func:`_pieces_clear`), but with the
     radii reduced only to the distance of each cylinder's own fixed end (P for U, S for V), not to that of a
-    contact point inside it; each helix is sampled against the other cylinder (:func:`_helix_depth`).  Where the
+    contact point inside it; each helix is searched against the other cylinder (:func:`_helix_depth`).  Where the
     two cylinders overlap (docs/wrapping.md) this is how far the path passes through one of them."""
     fault1, u1 = axial_input_fault(P, S, C1, z1, R1)
     fault2, u2 = axial_input_fault(P, S, C2, z2, R2)
