@@ -71,6 +71,7 @@ def _cmd_moment_arms(args) -> int:
     png_path = plot_moment_arms(Path(args.out) / "moment_arms.png", np.degrees(elev), along.B, model.muscle_names,
                                 model_label(model), args.plane)
     _print_jumps(along.jumps, "elevation", "deg", np.degrees(1.0), model.wrapping_label)
+    _print_inside(along.inside, "elevation", "deg", np.degrees(1.0))
     print(f"wrote {csv_path}\nwrote {png_path}")
     return 0
 
@@ -84,6 +85,19 @@ def _print_jumps(jumps, where: str, unit: str, scale: float, wrapping: str) -> N
         print(f"  {j.muscle:16s} at {where} {j.time * scale:8.4g} {unit}: {j.size * 1e3:+7.1f} mm")
 
 
+def _print_inside(inside, where: str, unit: str, scale: float) -> None:
+    from glenosim.geometry.monitor import INSIDE_THRESHOLD_M
+
+    if not inside:
+        return
+    print(f"path_inside: {len(inside)} stretch{'es' if len(inside) != 1 else ''} where a path passes more than "
+          f"{INSIDE_THRESHOLD_M * 1e3:g} mm inside its thorax or humerus cylinder, where the two overlap "
+          "(docs/wrapping.md):")
+    for run in inside:
+        print(f"  {run.muscle:16s} at {where} {run.start * scale:.4g}-{run.end * scale:.4g} {unit}: up to "
+              f"{run.depth * 1e3:.1f} mm")
+
+
 def _cmd_paths(args) -> int:
     from glenosim.commands.paths import paths_along_motion
     from glenosim.plotting.paths import plot_paths
@@ -94,6 +108,7 @@ def _cmd_paths(args) -> int:
                           f"model '{model.name}', wrapping {model.wrapping_label}, "
                           f"{'the paper' if args.motion is None else Path(args.motion).name}'s motion")
     _print_jumps(along.jumps, "t =", "s", 1.0, model.wrapping_label)
+    _print_inside(along.inside, "t =", "s", 1.0)
     print(f"wrote {csv_path}\nwrote {jumps_path}\nwrote {png_path}")
     return 0
 

@@ -431,6 +431,8 @@ def test_a_run_into_the_overlap_flags_where_the_path_passes_inside():
     assert flagged.any() and "path_inside" in result.message
     assert np.all(flagged[depth > INSIDE_THRESHOLD_M + 1e-6]) and not np.any(flagged[depth < INSIDE_THRESHOLD_M - 1e-6])
     assert result.summary()["paths_inside"] == [dict(run) for run in result.paths_inside]
+    along = geometry.along(result.time, result.q)  # what `glenosim paths` shows and prints
+    assert [run.as_dict() for run in along.inside] == list(result.paths_inside)
     reference = paper_motion()
     time = np.linspace(0.0, reference.duration, 721)
     assert find_paths_inside(geometry, time, [reference(t)[0] for t in time]) == []

@@ -113,18 +113,22 @@ class PathGeometry:
         k, n = len(q_samples), self.model.n_muscles
         length, arm, B = np.empty((k, n)), np.empty((k, n, 3)), np.empty((k, 3, n))
         status = np.empty((k, n), dtype=np.int64)
+        depth = np.zeros((k, n))
         for i, q in enumerate(q_samples):
             g, B[i] = self.at(q)
             length[i], arm[i], status[i] = g.length, g.arm, g.status
+            depth[i] = double_cylinder_depths(self._body_R, self._body_origin, self.model.arrays)
+        time = np.asarray(time, dtype=float)
         jumps = find_path_jumps(self, time, q_samples, length)
-        return PathsAlong(np.asarray(time, dtype=float), q_samples, length, arm, B, status, jumps)
+        return PathsAlong(time, q_samples, length, arm, B, status, jumps, depth, _inside_runs(self.model, time, depth))
 
 
 @dataclass(frozen=True)
 class PathsAlong:
     """Muscle paths along a motion: ``time`` (k,) s, ``q`` (k, 3) rad, ``length`` (k, n) m, ``arm`` (k, n, 3) GH
     moment-arm vectors (thorax frame, m), ``B`` (k, 3, n) moment arms about the coordinates (m), ``status``
-    (k, n) wrap status codes, ``jumps`` the path-length jumps."""
+    (k, n) wrap status codes, ``jumps`` the path-length jumps, ``depth`` (k, n) how deep a double-cylinder path
+    passes inside one of its cylinders (m), ``inside`` the stretches where that exceeds :data:`INSIDE_THRESHOLD_M`."""
 
     time: np.ndarray
     q: np.ndarray
@@ -133,6 +137,8 @@ class PathsAlong:
     B: np.ndarray
     status: np.ndarray
     jumps: list
+    depth: np.ndarray
+    inside: list
 
 
 def workspace_sweeps(step_deg: float = 0.25):
@@ -207,16 +213,21 @@ def find_paths_inside(geometry: PathGeometry, time, q_samples, *,
                       threshold: float = INSIDE_THRESHOLD_M) -> list[PathInside]:
     """Per muscle, each run of consecutive poses ``q_samples`` (k, 3, rad) at ``time`` (k,, s) where its path passes
     more than ``threshold`` (m) inside one of its double-cylinder obstacles, in time order of their starts."""
-    lines = np.flatnonzero(geometry.model.arrays.obstacle_type == OBSTACLE_DOUBLE_CYLINDER)
-    if not lines.size or not len(time):
+    model = geometry.model
+    if not np.any(model.arrays.obstacle_type == OBSTACLE_DOUBLE_CYLINDER) or not len(time):
         return []
-    depth = np.array([geometry.depth(q) if np.all(np.isfinite(q)) else np.zeros(geometry.model.n_muscles)
+    depth = np.array([geometry.depth(q) if np.all(np.isfinite(q)) else np.zeros(model.n_muscles)
                       for q in np.asarray(q_samples, dtype=float)])
+    return _inside_runs(model, time, depth, threshold)
+
+
+def _inside_runs(model, time, depth, threshold=INSIDE_THRESHOLD_M) -> list[PathInside]:
+    """The :class:`PathInside` stretches of ``depth`` (k, n, m) at ``time`` (k,, s), in time order of their starts."""
     found = []
-    for j in lines:
+    for j in np.flatnonzero(model.arrays.obstacle_type == OBSTACLE_DOUBLE_CYLINDER):
         inside = depth[:, j] > threshold
         edges = np.flatnonzero(np.diff(np.r_[0, inside.astype(np.int8), 0]))
         for a, b in zip(edges[::2], edges[1::2] - 1):
-            found.append(PathInside(geometry.model.muscle_names[j], float(time[a]), float(time[b]),
+            found.append(PathInside(model.muscle_names[j], float(time[a]), float(time[b]),
                                     float(depth[a:b + 1, j].max())))
-    return sorted(found, key=lambda inside: inside.start)
+    return sorted(found, key=lambda run: run.start)
