@@ -136,3 +136,32 @@ def test_jump_detector_finds_steps_and_ignores_fast_continuous_changes(samples):
     assert [j.muscle for j in jumps] == ["STEP"]
     assert jumps[0].size == pytest.approx(0.005, abs=1e-9)
     assert jumps[0].time == pytest.approx(3.0, abs=1e-6)
+
+
+MOMENT_ARM_STEP_M = 0.010
+MOMENT_ARM_STEPS = pytest.mark.xfail(strict=True, reason=(
+    "the shortest path over the sense pairs (double cylinder) or branches (stub) switches between two equally long "
+    "paths on different sides of an obstacle: the length has a kink there and the moment arm a step, full's "
+    "LAT_DORSI_THOR by 46.5 mm at 1.85 s (from one sense pair to the one with both senses flipped), multiline's "
+    "DELT_POST_1, LAT_DORSI_THOR_1-3, SUBSC_1 and LAT_DORSI_LUMB_1 by 33-70 mm; a rope stays on its side"))
+
+
+@pytest.mark.parametrize("model_name", [name if name == "default" else pytest.param(name, marks=MOMENT_ARM_STEPS)
+                                        for name in SHIPPED_MODELS])
+def test_moment_arms_have_no_steps_along_the_paper_motion(model_name):
+    """Sampled every 0.01 s the paper's motion moves no coordinate by more than 0.4 deg between samples, and no
+    moment arm about a coordinate may change by more than 10 mm there: 0.4 deg at a moment-arm slope of 50 mm/rad
+    is 0.35 mm.  The radius safeguard's documented kink (DELT_MID at 5.1 s, docs/wrapping.md) stays below it."""
+    time, q, along = _paper_geometry_of(model_name)
+    assert np.degrees(np.abs(np.diff(q, axis=0)).max()) <= 0.4
+    step = np.abs(np.diff(along.B, axis=0)).max(axis=(0, 1))
+    names = load_model(model_name).muscle_names
+    print(", ".join(f"{names[j]} {step[j] * 1e3:.1f} mm" for j in np.argsort(-step)[:4]))
+    assert step.max() <= MOMENT_ARM_STEP_M, {names[j]: step[j] for j in np.flatnonzero(step > MOMENT_ARM_STEP_M)}
+
+
+def _paper_geometry_of(model_name):
+    reference = paper_motion()
+    time = np.linspace(0.0, reference.duration, 721)
+    q = np.array([reference(t)[0] for t in time])
+    return time, q, PathGeometry(load_model(model_name)).along(time, q)
