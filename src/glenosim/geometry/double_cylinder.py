@@ -210,22 +210,38 @@ def _cylinder_penetration(a, b, C, z, r):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _pieces_clear(P, S, points, active1, active2, C1, u1, r1, C2, u2, r2):
-    """Whether the straight pieces of a double-cylinder path stay outside the cylinders next to them (radii r1,
-    r2; within ``CLEARANCE_TOLERANCE``): P -> Q1 outside U, the bridge outside both, T2 -> S outside V; with U
-    alone active, T1 -> S also outside V, with V alone, P -> Q2 also outside U.  The far pieces are not tested
-    against the other cylinder: an infinite cylinder's extension far from its bone is no obstacle."""
+def _piece_depth(a, b, C, z, r, to_ends):
+    """:func:`_cylinder_penetration` if ``to_ends``, else the same without reducing the radius to the distance of
+    a or b from the axis (m, negative outside)."""
+    if to_ends:
+        return _cylinder_penetration(a, b, C, z, r)
+    u, d = _segment_offsets(a, b, C, z)
+    return r - _closest_to_axis(u, d)
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _pieces_depth(P, S, points, active1, active2, C1, u1, r1, C2, u2, r2, to_ends):
+    """How deep the straight pieces of a double-cylinder path come inside the cylinders next to them (radii r1, r2;
+    m, negative outside; :func:`_piece_depth`): P -> Q1 into U, the bridge into either, T2 -> S into V; with U alone
+    active, T1 -> S into V too, with V alone (or neither, the contact points on P and S), P -> Q2 into U.  The far
+    pieces are not measured against the other cylinder: an infinite cylinder's extension far from its bone is no
+    obstacle."""
     q1, t1, q2, t2 = points
     if active1 and active2:
-        worst = max(_cylinder_penetration(P, q1, C1, u1, r1), _cylinder_penetration(t1, q2, C1, u1, r1),
-                    _cylinder_penetration(t1, q2, C2, u2, r2), _cylinder_penetration(t2, S, C2, u2, r2))
-    elif active1:
-        worst = max(_cylinder_penetration(P, q1, C1, u1, r1), _cylinder_penetration(t1, S, C1, u1, r1),
-                    _cylinder_penetration(t1, S, C2, u2, r2))
-    else:
-        worst = max(_cylinder_penetration(P, q2, C1, u1, r1), _cylinder_penetration(P, q2, C2, u2, r2),
-                    _cylinder_penetration(t2, S, C2, u2, r2))
-    return worst <= CLEARANCE_TOLERANCE
+        return max(_piece_depth(P, q1, C1, u1, r1, to_ends), _piece_depth(t1, q2, C1, u1, r1, to_ends),
+                   _piece_depth(t1, q2, C2, u2, r2, to_ends), _piece_depth(t2, S, C2, u2, r2, to_ends))
+    if active1:
+        return max(_piece_depth(P, q1, C1, u1, r1, to_ends), _piece_depth(t1, S, C1, u1, r1, to_ends),
+                   _piece_depth(t1, S, C2, u2, r2, to_ends))
+    return max(_piece_depth(P, q2, C1, u1, r1, to_ends), _piece_depth(P, q2, C2, u2, r2, to_ends),
+               _piece_depth(t2, S, C2, u2, r2, to_ends))
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _pieces_clear(P, S, points, active1, active2, C1, u1, r1, C2, u2, r2):
+    """Whether the straight pieces of a double-cylinder path stay outside the cylinders next to them
+    (:func:`_pieces_depth`, the radius reduced as the source's safeguard does; within ``CLEARANCE_TOLERANCE``)."""
+    return _pieces_depth(P, S, points, active1, active2, C1, u1, r1, C2, u2, r2, True) <= CLEARANCE_TOLERANCE
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
@@ -336,14 +352,6 @@ def wrap_double_cylinder(P, S, C1, z1, R1, C2, z2, R2, continuous=False):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _segment_depth(a, b, C, z, r):
-    """How deep the segment a -> b comes inside the cylinder of radius ``r`` about the unit axis ``z`` through C,
-    the radius not reduced (m, negative outside)."""
-    u, d = _segment_offsets(a, b, C, z)
-    return r - _closest_to_axis(u, d)
-
-
-@njit(cache=True, error_model="numpy", forceinline=True)
 def _helix_point_depth(fraction, ha, hb, ra, e, f, angle, C, z, C_other, z_other, r_other):
     """How deep the point ``fraction`` of the way along a helix (:func:`_helix_depth`) lies inside the other
     cylinder (m, negative outside)."""
@@ -402,17 +410,7 @@ def double_cylinder_depth(P, S, C1, z1, R1, C2, z2, R2, continuous):
     q1, t1, q2, t2 = points
     r1 = min(abs(R1), axial_split(sub(P, C1), u1)[2])
     r2 = min(abs(R2), axial_split(sub(S, C2), u2)[2])
-    if active1 and active2:
-        depth = max(_segment_depth(P, q1, C1, u1, r1), _segment_depth(t1, q2, C1, u1, r1),
-                    _segment_depth(t1, q2, C2, u2, r2), _segment_depth(t2, S, C2, u2, r2))
-    elif active1:
-        depth = max(_segment_depth(P, q1, C1, u1, r1), _segment_depth(t1, S, C1, u1, r1),
-                    _segment_depth(t1, S, C2, u2, r2))
-    elif active2:
-        depth = max(_segment_depth(P, q2, C1, u1, r1), _segment_depth(P, q2, C2, u2, r2),
-                    _segment_depth(t2, S, C2, u2, r2))
-    else:
-        depth = max(_segment_depth(P, S, C1, u1, r1), _segment_depth(P, S, C2, u2, r2))
+    depth = _pieces_depth(P, S, points, active1, active2, C1, u1, r1, C2, u2, r2, False)
     if active1:
         depth = max(depth, _helix_depth(q1, t1, C1, u1, C2, u2, r2))
     if active2:
