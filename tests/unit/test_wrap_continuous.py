@@ -405,7 +405,7 @@ def test_a_run_into_the_overlap_flags_where_the_path_passes_inside():
     inside (to within 1 um), in the message and in summary.json; the paper's motion flags none."""
     from glenosim import Settings, simulate
     from glenosim.geometry.double_cylinder import wrap_double_cylinder
-    from glenosim.geometry.monitor import INSIDE_THRESHOLD_M, PathGeometry, find_paths_inside
+    from glenosim.geometry.monitor import INSIDE_THRESHOLD_M, PathGeometry
     from glenosim.kinematics.rotations import coordinates_from_rotation, rotation_from_isb
     from glenosim.model.arrays import BODY_INDEX
     from glenosim.model.load import load_model
@@ -435,4 +435,4 @@ def test_a_run_into_the_overlap_flags_where_the_path_passes_inside():
     assert [run.as_dict() for run in along.inside] == list(result.paths_inside)
     reference = paper_motion()
     time = np.linspace(0.0, reference.duration, 721)
-    assert find_paths_inside(geometry, time, [reference(t)[0] for t in time]) == []
+    assert geometry.along(time, np.array([reference(t)[0] for t in time])).inside == []

@@ -9,7 +9,7 @@ the size of that last change).  A continuous path is never flagged, whatever the
 jump is reported with its own size, not with the motion between the poses around it.
 
 Where the thorax and humerus cylinders of a double-cylinder line overlap (above about 137 deg of elevation for
-the shipped models, docs/wrapping.md), no rule of the kernel keeps the path outside both: :func:`find_paths_inside`
+the shipped models, docs/wrapping.md), no rule of the kernel keeps the path outside both: :func:`paths_inside`
 reports where a path passes inside one of its cylinders by more than :data:`INSIDE_THRESHOLD_M`.
 
 Frames and units: coordinates q (rad, :data:`~glenosim.kinematics.rotations.COORDINATE_NAMES`), lengths (m),
@@ -86,23 +86,13 @@ class PathGeometry:
         self._J, self._bias = np.empty((3, 3)), np.empty(3)
         self._girdle_rate, self._elevation_gradient = np.empty((4, 2, 3)), np.empty(3)
 
-    def _pose(self, q):
+    def at(self, q):
+        """:class:`~glenosim.geometry.paths.MuscleGeometry` and B (3, n, m) at coordinates q (rad)."""
         q = np.ascontiguousarray(q, dtype=np.float64)
         shoulder_pose(self._kin, q, np.zeros(3), self._body_R, self._body_origin, self._J, self._bias,
                       self._girdle_rate, self._elevation_gradient)
-        return q
-
-    def at(self, q):
-        """:class:`~glenosim.geometry.paths.MuscleGeometry` and B (3, n, m) at coordinates q (rad)."""
-        q = self._pose(q)
         g = evaluate(self._body_R, self._body_origin, self.model.arrays)
         return g, moment_arm_matrix(partial_angular_velocities(q), g.arm)
-
-    def depth(self, q) -> np.ndarray:
-        """(n,) m: how deep each double-cylinder path passes inside one of its cylinders at coordinates q (rad;
-        :func:`~glenosim.geometry.paths.double_cylinder_depths`)."""
-        self._pose(q)
-        return double_cylinder_depths(self._body_R, self._body_origin, self.model.arrays)
 
     def length(self, q) -> np.ndarray:
         return self.at(q)[0].length
@@ -209,15 +199,15 @@ def _bisect(geometry, qa, qb, la, lb, j, threshold):
     return 0.5 * (lo + hi), float(lb - la)
 
 
-def find_paths_inside(geometry: PathGeometry, time, q_samples, *,
-                      threshold: float = INSIDE_THRESHOLD_M) -> list[PathInside]:
-    """Per muscle, each run of consecutive poses ``q_samples`` (k, 3, rad) at ``time`` (k,, s) where its path passes
-    more than ``threshold`` (m) inside one of its double-cylinder obstacles, in time order of their starts."""
-    model = geometry.model
-    if not np.any(model.arrays.obstacle_type == OBSTACLE_DOUBLE_CYLINDER) or not len(time):
-        return []
-    depth = np.array([geometry.depth(q) if np.all(np.isfinite(q)) else np.zeros(model.n_muscles)
-                      for q in np.asarray(q_samples, dtype=float)])
+def paths_inside(model: Model, time, body_R, body_origin, *, threshold: float = INSIDE_THRESHOLD_M) -> list[PathInside]:
+    """Per muscle, each run of consecutive samples at ``time`` (k,, s) where its path passes more than ``threshold``
+    (m) inside one of its double-cylinder obstacles, the bones posed by ``body_R`` (k, 4, 3, 3) and ``body_origin``
+    (k, 4, 3) as a run's outputs record them (thorax frame, m); samples with a non-finite pose count as clear."""
+    depth = np.zeros((len(time), model.n_muscles))
+    if np.any(model.arrays.obstacle_type == OBSTACLE_DOUBLE_CYLINDER):
+        for i in range(len(time)):
+            if np.all(np.isfinite(body_R[i])) and np.all(np.isfinite(body_origin[i])):
+                depth[i] = double_cylinder_depths(body_R[i], body_origin[i], model.arrays)
     return _inside_runs(model, time, depth, threshold)
 
 

@@ -22,7 +22,7 @@ from glenosim.geometry.monitor import (
     JUMP_THRESHOLD_M,
     PathGeometry,
     find_path_jumps,
-    find_paths_inside,
+    paths_inside,
 )
 from glenosim.kinematics.rotations import COORDINATE_NAMES
 from glenosim.model.load import model_label
@@ -66,9 +66,8 @@ def assemble(model, reference, system, settings, t, xs, us, status, message, cou
     qp_bad = (us[:, layout["qp_status_ff"]] != QP_OK) | (us[:, layout["qp_status_fb"]] != QP_OK)
     reserve_samples = int(np.sum(np.abs(reserve).max(axis=1) > RESERVE_THRESHOLD_NM)) if k else 0
     qp_in_plant = counters["rhs_calls"] if system.hold_feedback else 0  # the per-stage feedforward
-    geometry = PathGeometry(model)
-    jumps = find_path_jumps(geometry, t, xs[:, :3], out.length)
-    inside = find_paths_inside(geometry, t, xs[:, :3])
+    jumps = find_path_jumps(PathGeometry(model), t, xs[:, :3], out.length)
+    inside = paths_inside(model, t, out.body_R, out.body_origin)
     counters.update(stability_slack_samples=int(slack_used.sum()))
     counters.update(qp_calls=counters["controller_calls"] * (1 if settings.controller == "ff" else 2) + qp_in_plant,
                     qp_nonzero_status_samples=int(qp_bad.sum()), reserve_samples=reserve_samples,
