@@ -311,13 +311,15 @@ def test_the_depth_a_run_reports_is_the_sampled_clearance(model_name, step_deg):
 
 @pytest.mark.parametrize("model_name", ["default", "full"])
 def test_double_cylinder_search_order_changes_no_choice(model_name):
-    """The continuous double cylinder iterates the sense pairs in the order of a bound and stops early; over the
-    workspace sweeps at 2 deg it keeps the path that an exhaustive search over all four pairs keeps (same
-    admissibility test, written here), and every admissible path over both cylinders is at least as long as its
-    pair's bound (each cylinder's wrap alone, computed here with the cylinder kernel), except where the iteration
-    shrank a cylinder to the bridge (the kinked high-elevation poses, counted)."""
+    """The continuous double cylinder skips the sense pairs whose bound is no shorter than an admissible path it
+    has found; over the workspace sweeps at 2 deg it keeps the path that an exhaustive search over all four pairs
+    keeps (same admissibility test and iteration tolerance, written here), and every admissible path over both
+    cylinders is at least as long as its pair's bound (each cylinder's wrap alone, computed here with the cylinder
+    kernel), except where the iteration shrank a cylinder to the bridge (the kinked high-elevation poses,
+    counted)."""
     from glenosim.geometry.cylinder import axial_split, cylinder_absolute, unit_axis
     from glenosim.geometry.double_cylinder import (
+        CONTINUOUS_TOLERANCE,
         _cylinder_penetration,
         _pieces_clear,
         double_cylinder_continuous,
@@ -351,7 +353,8 @@ def test_double_cylinder_search_order_changes_no_choice(model_name):
                 best = None
                 for sense1 in (1.0, -1.0):
                     for sense2 in (1.0, -1.0):
-                        c = double_cylinder_source(P, S, C1, z1, sense1 * abs(R1), C2, z2, sense2 * abs(R2))
+                        c = double_cylinder_source(P, S, C1, z1, sense1 * abs(R1), C2, z2, sense2 * abs(R2),
+                                                   None, CONTINUOUS_TOLERANCE)
                         if c[0] < 0:
                             continue
                         ok = _pieces_clear(P, S, c[2], c[4], c[5], C1, u1, r1, C2, u2, r2)

@@ -46,6 +46,10 @@ from glenosim.geometry.cylinder import (
 )
 
 FIXED_POINT_TOLERANCE = 1e-10  # m (the source's 1e-7 mm)
+# The continuous mode stops its iterations once H moves less than this, m.  Against FIXED_POINT_TOLERANCE, over
+# the 2 deg workspace sweeps of default and full: the contact points move by up to 2.4e-8 m; the length, stationary
+# at the fixed point, by 7e-16 m (3e-9 m where the safeguard has shrunk a cylinder to the bridge); no status.
+CONTINUOUS_TOLERANCE = 1e-8
 FIXED_POINT_MAX_PASSES = 200
 # Continuous mode: a straight piece may come this far inside a cylinder (rounding at a tangent point), m.
 CLEARANCE_TOLERANCE = 1e-9
@@ -80,7 +84,8 @@ def _wrap_toward(pz1, pp1, rho1, H, C1, u1, R1, P):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def double_cylinder_source(P, S, C1, z1, R1, C2, z2, R2, first=None):  # noqa: C901 (the source's loop, in its order)
+def double_cylinder_source(P, S, C1, z1, R1, C2, z2, R2, first=None,  # noqa: C901 (the source's loop, in order)
+                           tolerance=FIXED_POINT_TOLERANCE):
     """Double-cylinder wrap on tuples (one frame, m), the ``source`` wrapping mode.
 
     Returns ``(status, length, (q1, t1, q2, t2), (tq1, tt1, tq2, tt2), active1, active2)``: the contact points and
@@ -91,7 +96,8 @@ def double_cylinder_source(P, S, C1, z1, R1, C2, z2, R2, first=None):  # noqa: C
     iteration needs (U's exit point, V's entry point), with the fixed ends split once; the rest of the two wraps is
     completed from the last pass.  A failure is reported as the first of the per-cylinder checks to fail, in the
     order of the passes (U's input, U's wrap, V's input, V's wrap).  ``first``: U's half of the first pass
-    (:func:`_wrap_toward` toward S), when the caller has it already.
+    (:func:`_wrap_toward` toward S), when the caller has it already; ``tolerance``: how little H must move for
+    the iteration to stop, m.
     """
     straight = distance(P, S)
     line = unit_or_zero(sub(S, P))
@@ -136,10 +142,10 @@ def double_cylinder_source(P, S, C1, z1, R1, C2, z2, R2, first=None):  # noqa: C
             return s2, straight, fail_points, fail_tangents, False, False
         H_new = add(cylinder_entry(split2[0], split2[1], split2[2], sz2, u2, arc2)[0], C2) if st.is_wrapped(s2) else S
         step = sub(H_new, H)
-        if norm(step) < FIXED_POINT_TOLERANCE:
+        if norm(step) < tolerance:
             converged = True
             break
-        if distance(H_new, H_before) < FIXED_POINT_TOLERANCE:
+        if distance(H_new, H_before) < tolerance:
             break  # the active flags alternate: no consistent path
         H_before = H
         flags = (st.is_wrapped(s1), st.is_wrapped(s2))
@@ -276,12 +282,14 @@ def double_cylinder_continuous(P, S, C1, z1, R1, C2, z2, R2):
     for V) from its axis.  If no path is admissible, the shortest converged one is kept and its status says
     ``NOT_CONVERGED`` when none converged.
 
-    The pairs are iterated in the order of a bound, the longer of their two cylinders' wraps alone
-    (:func:`_wrap_alone_length`), and the search stops at the first pair whose bound is no shorter than an
-    admissible path already found.  A path over both cylinders, each passed on the side of its sense, is no shorter
-    than either wrap alone, so for those the bound holds (but where the iteration shrinks a cylinder to the
-    bridge); a pair whose iteration would end on one cylinder is skipped by it as well, which over the workspace
-    sweeps changes no choice (tests/unit/test_wrap_continuous.py).
+    Each pair's iteration stops at ``CONTINUOUS_TOLERANCE``.  Each pair has a bound, the longer of its two
+    cylinders' wraps alone (:func:`_wrap_alone_length`), and a pair whose bound is no shorter than an admissible
+    path already found is skipped.  The pairs are iterated in the order of the sum of those two wraps, which
+    puts the shortest pair first more often than the bound's order does, so fewer pairs are iterated.  A path
+    over both cylinders, each passed on the side of its sense, is no shorter than either wrap alone, so for those
+    the bound holds (but where the iteration shrinks a cylinder to the bridge); a pair whose iteration would end
+    on one cylinder is skipped by it as well, which over the workspace sweeps changes no choice
+    (tests/unit/test_wrap_continuous.py).
     """
     fault1, u1 = axial_input_fault(P, S, C1, z1, R1)
     fault2, u2 = axial_input_fault(P, S, C2, z2, R2)
@@ -297,6 +305,7 @@ def double_cylinder_continuous(P, S, C1, z1, R1, C2, z2, R2):
     first_m, b1m = _first_half_and_bound(P, S, C1, u1, -abs(R1))
     b2p, b2m = _wrap_alone_length(P, S, C2, u2, abs(R2)), _wrap_alone_length(P, S, C2, u2, -abs(R2))
     bounds = (max(b1p, b2p), max(b1m, b2p), max(b1p, b2m), max(b1m, b2m))  # pair k: bit 1 flips U, bit 2 V
+    guesses = (b1p + b2p, b1m + b2p, b1p + b2m, b1m + b2m)
     best = straight
     best_ok = False
     found = False
@@ -304,15 +313,15 @@ def double_cylinder_continuous(P, S, C1, z1, R1, C2, z2, R2):
     for _ in range(4):
         k = -1
         for i in range(4):
-            if not (tried >> i) & 1 and (k < 0 or bounds[i] < bounds[k]):
+            if not (tried >> i) & 1 and (k < 0 or guesses[i] < guesses[k]):
                 k = i
         tried |= 1 << k
         if best_ok and bounds[k] >= best[1]:
-            break  # the remaining pairs' bounds are no shorter
+            continue  # no shorter than an admissible path already found
         sense1 = -1.0 if k & 1 else 1.0
         sense2 = -1.0 if k & 2 else 1.0
         candidate = double_cylinder_source(P, S, C1, z1, sense1 * abs(R1), C2, z2, sense2 * abs(R2),
-                                           first_m if k & 1 else first_p)
+                                           first_m if k & 1 else first_p, CONTINUOUS_TOLERANCE)
         if candidate[0] < 0:
             if not found:
                 best = candidate
