@@ -374,6 +374,44 @@ def test_double_cylinder_search_order_changes_no_choice(model_name):
     assert compared > 1000
 
 
+@pytest.mark.parametrize("model_name", ["default", pytest.param("full", marks=pytest.mark.slow), "multiline"])
+def test_a_sense_hint_from_a_nearby_pose_changes_no_path(model_name):
+    """The continuous double cylinder given the sense-pair hint of a pose whose coordinates differ by the engine's
+    HINT_RADIUS keeps bitwise the path (status, length, contacts, tangents, active cylinders) it keeps without a
+    hint, over the 2 deg workspace sweeps (4 deg for multiline); and the hints name pairs to leave out at most of
+    those poses, so the runs are spared iterations."""
+    from glenosim.engine.system import HINT_RADIUS
+    from glenosim.geometry.double_cylinder import NO_HINT, double_cylinder_search
+    from glenosim.geometry.monitor import PathGeometry, workspace_sweeps
+    from glenosim.model.arrays import OBSTACLE_DOUBLE_CYLINDER
+    from glenosim.model.load import load_model
+
+    model = load_model(model_name).with_wrapping("continuous")
+    arrays = model.arrays
+    lines = np.flatnonzero(arrays.obstacle_type == OBSTACLE_DOUBLE_CYLINDER)
+    geometry = PathGeometry(model)
+
+    def inputs(j):
+        return tuple(tuple(map(float, x)) if np.ndim(x) else float(x)
+                     for x in _double_cylinder_inputs(arrays, j, geometry._body_R, geometry._body_origin))
+
+    compared = naming = 0
+    for _, _, qs in workspace_sweeps(4.0 if model_name == "multiline" else 2.0):
+        for q in qs:
+            geometry.at(q)
+            hints = [double_cylinder_search(*inputs(j), NO_HINT)[1] for j in lines]
+            geometry.at(q + HINT_RADIUS * np.array([1.0, -1.0, 1.0]))
+            for j, hint in zip(lines, hints):
+                near = inputs(j)
+                assert double_cylinder_search(*near, hint)[0] == double_cylinder_search(*near, NO_HINT)[0], (
+                    model.muscle_names[j], np.degrees(q), hint)
+                compared += 1
+                naming += hint >> 4 != 0
+    print(f"{model_name}: {compared} line poses, {naming} hints naming pairs to leave out")
+    assert compared > 1000
+    assert naming > 0.5 * compared
+
+
 def test_a_line_with_its_own_wrapping_mode_takes_that_modes_path():
     """LAT_DORSI_LUMB in ``source`` mode inside a ``continuous`` model: its length and moment arms along the paper's
     motion are those of the all-``source`` model, every other line's those of the all-``continuous`` one (the

@@ -36,6 +36,7 @@ class StateBuffers(NamedTuple):
     M: np.ndarray  # (3, 3) mass matrix, kg m^2
     C: np.ndarray  # (3,) velocity term, N m
     G: np.ndarray  # (3,) gravity term, N m
+    sense_hint: np.ndarray  # (n,) sense-pair hints of the continuous double cylinders (geometry.paths.muscle_geometry)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
@@ -45,19 +46,20 @@ def state_buffers(n_muscles):
     return StateBuffers(np.empty((4, 3, 3)), np.empty((4, 3)), np.empty((4, 2, 3)), np.empty((3, 3)), np.empty(3),
                         np.empty(3), np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty((n, 3)),
                         np.empty((n, 3)), np.empty(n, dtype=np.int64), np.empty((3, n)), np.empty((3, 3)),
-                        np.empty(3), np.empty(3))
+                        np.empty(3), np.empty(3), np.empty(n))
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def state_terms_into(sys, q, qd, out):
+def state_terms_into(sys, q, qd, out, hint=None):
     """Fill ``out`` (:class:`StateBuffers`) at state (q rad, qd rad/s); returns the number of failed muscle
-    wraps.  No allocation."""
+    wraps.  ``hint``: sense-pair hints from a nearby state (the ``sense_hint`` of its terms), which change no
+    result.  No allocation."""
     q = (q[0], q[1], q[2])  # values, not array reads: the kernels below then share their sines and cosines
     qd = (qd[0], qd[1], qd[2])
     shoulder_pose(sys.kin, q, qd, out.body_R, out.body_origin, out.J, out.bias, out.girdle_rate,
                   out.elevation_gradient)
     muscle_geometry(out.body_R, out.body_origin, out.girdle_rate, sys.muscles, out.length, out.arm,
-                    out.humerus_pull, out.girdle_arm, out.point, out.direction, out.status)
+                    out.humerus_pull, out.girdle_arm, out.point, out.direction, out.status, hint, out.sense_hint)
     E = partial_angular_velocities_tuple(q)
     generalized_muscle_matrix_into(E, out.J, out.elevation_gradient, out.arm, out.humerus_pull, out.girdle_arm,
                                    sys.girdle, out.B)

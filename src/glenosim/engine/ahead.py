@@ -31,8 +31,8 @@ from glenosim.engine.controller import controller, feedforward_into
 from glenosim.engine.plant import plant
 from glenosim.engine.system import (
     COUNT_FEEDFORWARD,
-    FEEDFORWARD_RECORD,
     MEMO_TIME,
+    feedforward_record_size,
     holds_feedforward,
     move_feedforward,
     new_workspace,
@@ -46,7 +46,7 @@ feedforward evaluations' worth."""
 
 class Schedule(NamedTuple):
     """The feedforward records of one chunk, computed ahead: ``time`` (m,) s in the order they are asked for,
-    ``records`` (m, FEEDFORWARD_RECORD + n) in the layout of :func:`glenosim.engine.system.move_feedforward`, and
+    ``records`` (m, feedforward_record_size(n)) in the layout of :func:`glenosim.engine.system.move_feedforward`, and
     ``state`` (N_SCHEDULE_STATE,) int64, the hand-off counters (SCHEDULE_*)."""
 
     time: np.ndarray
@@ -65,7 +65,7 @@ def new_schedule(times, n_muscles: int, patience: int) -> Schedule:
     """An empty :class:`Schedule` of ``times`` (s)."""
     state = np.zeros(N_SCHEDULE_STATE, dtype=np.int64)
     state[SCHEDULE_PATIENCE] = patience
-    return Schedule(times, np.full((times.shape[0], FEEDFORWARD_RECORD + n_muscles), np.nan), state)
+    return Schedule(times, np.full((times.shape[0], feedforward_record_size(n_muscles)), np.nan), state)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)

@@ -106,6 +106,9 @@ def compute_feedforward(t, system, work):
     q_d, qd_d, qdd_d, demand = vec.q_d, vec.qd_d, vec.qdd_d, vec.demand
     evaluate(system.motion_knots, system.motion_coeffs, t, q_d, qd_d, qdd_d)
     fail_d = state_terms_into(system, q_d, qd_d, terms)
+    hints = muscle_vectors_of(work).sense_hint_ff
+    for j in range(hints.shape[0]):
+        hints[j] = terms.sense_hint[j]
     _demand(terms.M, qdd_d, terms.C, terms.G, demand)
     status = _share(system, work, terms, q_d, qd_d, qdd_d, demand, system.force_min, system.force_max, None,
                     muscle_vectors_of(work).force_ff, vec.reserve_ff)
@@ -145,7 +148,7 @@ def control_into(t, x, system, work):
     if system.controller == CONTROLLER_FF:
         return u
     q, qd = x[:3], x[3:]
-    fail = actual_terms_into(system, work, q, qd)
+    fail = actual_terms_into(system, work, q, qd, t)
     q_d, qd_d, qdd_d, v, demand, terms = vec.q_d, vec.qd_d, vec.qdd_d, vec.v, vec.demand, actual_terms(work)
     gain = system.gain
     for i in range(3):  # v = qdd_d - 2 lambda e_dot - lambda^2 e

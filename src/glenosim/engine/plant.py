@@ -34,7 +34,7 @@ def derivative_into(t, x, u, system, work):
         feedforward_into(t, system, work)
     q, qd = (x[0], x[1], x[2]), (x[3], x[4], x[5])  # values: views of x would cost reference counting
     if not holds_actual_state(work, q, qd):
-        compute_actual_terms(system, work, q, qd)
+        compute_actual_terms(system, work, q, qd, t)
     vec, mvec = vectors_of(work), muscle_vectors_of(work)
     force, reserve, demand = mvec.force, vec.reserve, vec.demand
     if system.hold_feedback:

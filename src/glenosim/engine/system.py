@@ -87,6 +87,7 @@ class MuscleVectors(NamedTuple):
     force: np.ndarray  # total muscle forces in the plant
     force_lower: np.ndarray  # the feedback QP's lower bounds
     force_upper: np.ndarray  # its upper bounds
+    sense_hint_ff: np.ndarray  # the feedforward's sense-pair hints (StateBuffers.sense_hint of its desired state)
 
 
 class Workspace(NamedTuple):
@@ -113,7 +114,7 @@ class Workspace(NamedTuple):
     stability_scratch: np.ndarray  # the stability QP's scratch, glenosim.control.qp.stable_work_shape
     feedforward_memo: np.ndarray  # (3,) time (s, NaN: empty), QP status and failed wraps of the current feedforward
     actual_memo: np.ndarray  # (7,) q (rad), qd (rad/s; q[0] NaN: empty) and failed wraps of the actual terms
-    previous_feedforward: np.ndarray  # (FEEDFORWARD_RECORD + n,) the feedforward before the current one
+    previous_feedforward: np.ndarray  # (feedforward_record_size(n),) the feedforward before the current one
     counts: np.ndarray  # (N_COUNTS,) int64: evaluations so far, see COUNT_*
 
 
@@ -126,11 +127,20 @@ MEMO_TIME, MEMO_QP_STATUS, MEMO_WRAP_FAILURES = range(3)
 ACTUAL_MEMO_WRAP_FAILURES = 6
 """Entry of Workspace.actual_memo after q and qd."""
 FEEDFORWARD_FIELDS = (("feedforward_memo", 3), ("q_d", 3), ("qd_d", 3), ("qdd_d", 3), ("reserve_ff", 3))
-"""A flat feedforward record: these fields in order, then force_ff (n)."""
+"""A flat feedforward record: these fields in order, then force_ff (n), then sense_hint_ff (n)."""
 FEEDFORWARD_RECORD = sum(size for _, size in FEEDFORWARD_FIELDS)
+HINT_RADIUS = 1e-6
+"""rad: the actual state's terms take the feedforward's sense-pair hints (StateBuffers.sense_hint) where every
+coordinate lies this close to the desired one at the same time (a path point 1 m from the joint then moves by
+about a micrometre; geometry.double_cylinder.HINT_MARGIN is 1 mm)."""
 COUNT_FEEDFORWARD, COUNT_ACTUAL = range(2)
 """Entries of Workspace.counts: feedforward records computed with this workspace, actual-state terms computed."""
 N_COUNTS = COUNT_ACTUAL + 1
+
+
+def feedforward_record_size(n_muscles: int) -> int:
+    """Length of a flat feedforward record for ``n_muscles`` (:data:`FEEDFORWARD_FIELDS`)."""
+    return FEEDFORWARD_RECORD + 2 * n_muscles
 
 
 def new_workspace(system: SystemArrays) -> Workspace:
@@ -140,10 +150,11 @@ def new_workspace(system: SystemArrays) -> Workspace:
                          np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, n)), np.zeros((2, n, 3)),
                          np.zeros((2, n, 3)), np.zeros((2, n)), np.zeros((2, n, 3)), np.zeros((2, n, 3)),
                          np.zeros((2, n), dtype=np.int64), np.zeros((2, 3, n)), np.zeros((2, 3, 3)), np.zeros((2, 3)),
-                         np.zeros((2, 3)))
+                         np.zeros((2, 3)), np.zeros((2, n)))
     return Workspace(terms, np.zeros((N_VECTORS, 3)), np.zeros((N_MUSCLE_VECTORS, n)), np.zeros((N_FACETS, 3)),
                      np.zeros(N_FACETS), np.zeros(stable_work_shape(n, N_FACETS)), np.full(3, np.nan),
-                     np.full(7, np.nan), np.full(FEEDFORWARD_RECORD + n, np.nan), np.zeros(N_COUNTS, dtype=np.int64))
+                     np.full(7, np.nan), np.full(feedforward_record_size(n), np.nan),
+                     np.zeros(N_COUNTS, dtype=np.int64))
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
@@ -151,7 +162,7 @@ def _terms_at(work, k):
     s = work.terms
     return StateBuffers(s.body_R[k], s.body_origin[k], s.girdle_rate[k], s.J[k], s.bias[k], s.elevation_gradient[k],
                         s.length[k], s.arm[k], s.humerus_pull[k], s.girdle_arm[k], s.point[k], s.direction[k],
-                        s.status[k], s.B[k], s.M[k], s.C[k], s.G[k])
+                        s.status[k], s.B[k], s.M[k], s.C[k], s.G[k], s.sense_hint[k])
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
@@ -177,7 +188,7 @@ def vectors_of(work):
 def muscle_vectors_of(work):
     """The workspace's muscle vectors by name (:class:`MuscleVectors` views)."""
     r = work.muscle_vectors
-    return MuscleVectors(r[0], r[1], r[2], r[3], r[4])
+    return MuscleVectors(r[0], r[1], r[2], r[3], r[4], r[5])
 
 
 CONTROL_TAIL = (("reserve_ff", 3), ("reserve_fb", 3))
@@ -283,31 +294,41 @@ def _move(values, record, k, take, give):
 
 @njit(cache=True, error_model="numpy", forceinline=True)
 def move_feedforward(work, record, take, give):
-    """Move the current feedforward of ``work`` (the fields :data:`FEEDFORWARD_FIELDS`, then ``force_ff``) and
-    ``record`` (the same flat layout): ``take`` copies ``record`` into the current one, ``give`` the current one into
-    ``record``, both exchange them."""
+    """Move the current feedforward of ``work`` (the fields :data:`FEEDFORWARD_FIELDS`, then ``force_ff`` and
+    ``sense_hint_ff``) and ``record`` (the same flat layout): ``take`` copies ``record`` into the current one,
+    ``give`` the current one into ``record``, both exchange them."""
     vec = vectors_of(work)
     k = _move(work.feedforward_memo, record, 0, take, give)
-    for values in (vec.q_d, vec.qd_d, vec.qdd_d, vec.reserve_ff, muscle_vectors_of(work).force_ff):
+    mvec = muscle_vectors_of(work)
+    for values in (vec.q_d, vec.qd_d, vec.qdd_d, vec.reserve_ff, mvec.force_ff, mvec.sense_hint_ff):
         k = _move(values, record, k, take, give)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def actual_terms_into(system, work, q, qd):
-    """Fill the actual state terms of ``work`` at the state (q rad, qd rad/s) unless they already are those of that
-    state (its memo record); returns the number of failed muscle wraps.  No allocation."""
+def actual_terms_into(system, work, q, qd, t):
+    """Fill the actual state terms of ``work`` at the state (q rad, qd rad/s) of time t (s) unless they already are
+    those of that state (its memo record); returns the number of failed muscle wraps.  No allocation."""
     if holds_actual_state(work, q, qd):
         return int(work.actual_memo[ACTUAL_MEMO_WRAP_FAILURES])
-    return compute_actual_terms(system, work, q, qd)
+    return compute_actual_terms(system, work, q, qd, t)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def compute_actual_terms(system, work, q, qd):
-    """Fill the actual state terms of ``work`` and its memo record at (q rad, qd rad/s), without checking the record
-    first (:func:`actual_terms_into` does); returns the number of failed muscle wraps."""
+def compute_actual_terms(system, work, q, qd, t):
+    """Fill the actual state terms of ``work`` and its memo record at (q rad, qd rad/s) of time t (s), without
+    checking the record first (:func:`actual_terms_into` does); returns the number of failed muscle wraps.  Where
+    the current feedforward is that of time t and its desired state lies within :data:`HINT_RADIUS` of q, its
+    sense-pair hints spare the muscle paths iterations (the terms are the same without them)."""
     memo = work.actual_memo
     memo[0] = np.nan  # empty until the terms are complete
-    failures = state_terms_into(system, q, qd, actual_terms(work))
+    near = holds_feedforward(work, t)
+    q_d = vectors_of(work).q_d
+    for i in range(3):
+        near = near and abs(q[i] - q_d[i]) <= HINT_RADIUS
+    if near:
+        failures = state_terms_into(system, q, qd, actual_terms(work), muscle_vectors_of(work).sense_hint_ff)
+    else:
+        failures = state_terms_into(system, q, qd, actual_terms(work))
     work.counts[COUNT_ACTUAL] += 1
     for i in range(3):
         memo[i] = q[i]

@@ -51,6 +51,10 @@ FIXED_POINT_TOLERANCE = 1e-10  # m (the source's 1e-7 mm)
 # at the fixed point, by 7e-16 m (3e-9 m where the safeguard has shrunk a cylinder to the bridge); no status.
 CONTINUOUS_TOLERANCE = 1e-8
 FIXED_POINT_MAX_PASSES = 200
+# Continuous mode, sense-pair hints (double_cylinder_search): a pair longer than the kept one by more than this
+# is named in a hint, m; and the empty hint.
+HINT_MARGIN = 1e-3
+NO_HINT = 0
 # Continuous mode: a straight piece may come this far inside a cylinder (rounding at a tangent point), m.
 CLEARANCE_TOLERANCE = 1e-9
 DEPTH_HELIX_SAMPLES = 64  # intervals of a helix where double_cylinder_depth measures it against the other cylinder
@@ -271,8 +275,31 @@ def _wrap_alone_length(P, S, C, z, R):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def double_cylinder_continuous(P, S, C1, z1, R1, C2, z2, R2):
-    """The ``continuous`` wrapping mode of :func:`double_cylinder_source` (same arguments and result).
+def _with(values, k, value):
+    """The 4-tuple ``values`` with entry k replaced by ``value``."""
+    return (value if k == 0 else values[0], value if k == 1 else values[1], value if k == 2 else values[2],
+            value if k == 3 else values[3])
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def sense_hint(kept, lengths):
+    """A continuous double cylinder's hint for nearby poses (:func:`double_cylinder_search`): the kept sense pair
+    ``kept`` (0-3, bit 1 flipping U's sense and bit 2 V's; -1: none, then ``NO_HINT``) in bits 0-2 as kept + 1,
+    and in bit 4 + k each pair k whose length (its converged length, or the bound it was skipped by; ``lengths``,
+    m, infinite for a pair not iterated or failed) exceeds the kept pair's by more than ``HINT_MARGIN``."""
+    if kept < 0:
+        return NO_HINT
+    hint = kept + 1
+    for k in range(4):
+        if math.isfinite(lengths[k]) and lengths[k] > lengths[kept] + HINT_MARGIN:
+            hint |= 1 << (4 + k)
+    return hint
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def double_cylinder_search(P, S, C1, z1, R1, C2, z2, R2, hint):
+    """The ``continuous`` wrapping mode of :func:`double_cylinder_source`: ``(result, hint for a nearby pose)``, the
+    result as :func:`double_cylinder_source` returns it.
 
     Straight when the straight line clears both cylinders.  Otherwise the source's iteration is run for the pairs
     of turning senses (the radii's magnitudes with either sign), and the shortest converged path whose straight
@@ -290,17 +317,23 @@ def double_cylinder_continuous(P, S, C1, z1, R1, C2, z2, R2):
     the bound holds (but where the iteration shrinks a cylinder to the bridge); a pair whose iteration would end
     on one cylinder is skipped by it as well, which over the workspace sweeps changes no choice
     (tests/unit/test_wrap_continuous.py).
+
+    ``hint`` (:func:`sense_hint`, ``NO_HINT`` for none) comes from the same line at a pose where no pair's length
+    differs from here by ``HINT_MARGIN / 2`` or more (every point of the path moved by far less).  The pairs it
+    names as longer than its kept pair by more than ``HINT_MARGIN`` there are then longer than it here too, so
+    they are iterated only if that pair is neither an admissible path here nor skipped by its bound: the kept path
+    is the one kept without the hint.
     """
     fault1, u1 = axial_input_fault(P, S, C1, z1, R1)
     fault2, u2 = axial_input_fault(P, S, C2, z2, R2)
     if fault1 or fault2:
-        return double_cylinder_source(P, S, C1, z1, R1, C2, z2, R2)
+        return double_cylinder_source(P, S, C1, z1, R1, C2, z2, R2), NO_HINT
     r1 = min(abs(R1), axial_split(sub(P, C1), u1)[2])
     r2 = min(abs(R2), axial_split(sub(S, C2), u2)[2])
     line = unit_or_zero(sub(S, P))
     straight = (st.NO_WRAP, distance(P, S), (P, P, S, S), (line, line, line, line), False, False)
     if max(_cylinder_penetration(P, S, C1, u1, r1), _cylinder_penetration(P, S, C2, u2, r2)) <= 0.0:
-        return straight
+        return straight, NO_HINT
     first_p, b1p = _first_half_and_bound(P, S, C1, u1, abs(R1))
     first_m, b1m = _first_half_and_bound(P, S, C1, u1, -abs(R1))
     b2p, b2m = _wrap_alone_length(P, S, C2, u2, abs(R2)), _wrap_alone_length(P, S, C2, u2, -abs(R2))
@@ -309,14 +342,26 @@ def double_cylinder_continuous(P, S, C1, z1, R1, C2, z2, R2):
     best = straight
     best_ok = False
     found = False
+    best_pair = -1
+    lengths = (math.inf, math.inf, math.inf, math.inf)  # each pair's converged length, or its bound where skipped
+    kept = (hint & 7) - 1  # the hint's kept pair (-1: none)
+    deferred = hint >> 4  # the pairs it names as longer than that one
+    kept_settled = False  # the kept pair is an admissible path here, or skipped by its bound
     tried = 0
-    for _ in range(4):
+    for _ in range(5):
         k = -1
         for i in range(4):
-            if not (tried >> i) & 1 and (k < 0 or guesses[i] < guesses[k]):
+            if not (tried >> i) & 1 and not (deferred >> i) & 1 and (k < 0 or guesses[i] < guesses[k]):
                 k = i
+        if k < 0:
+            if deferred == 0 or (kept_settled and best_ok):
+                break  # the hint's longer pairs are longer than an admissible path here
+            deferred = 0
+            continue
         tried |= 1 << k
         if best_ok and bounds[k] >= best[1]:
+            lengths = _with(lengths, k, bounds[k])
+            kept_settled = kept_settled or k == kept
             continue  # no shorter than an admissible path already found
         sense1 = -1.0 if k & 1 else 1.0
         sense2 = -1.0 if k & 2 else 1.0
@@ -326,10 +371,19 @@ def double_cylinder_continuous(P, S, C1, z1, R1, C2, z2, R2):
             if not found:
                 best = candidate
             continue
+        lengths = _with(lengths, k, candidate[1])
         ok = _pieces_clear(P, S, candidate[2], candidate[4], candidate[5], C1, u1, r1, C2, u2, r2)
+        kept_settled = kept_settled or (k == kept and ok)
         if not found or (ok and not best_ok) or (ok == best_ok and candidate[1] < best[1]):
-            best, best_ok, found = candidate, ok, True
-    return best
+            best, best_ok, found, best_pair = candidate, ok, True, k
+    return best, sense_hint(best_pair if best_ok else -1, lengths)
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def double_cylinder_continuous(P, S, C1, z1, R1, C2, z2, R2):
+    """The ``continuous`` wrapping mode of :func:`double_cylinder_source` (same arguments and result), without a
+    hint (:func:`double_cylinder_search`)."""
+    return double_cylinder_search(P, S, C1, z1, R1, C2, z2, R2, NO_HINT)[0]
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
