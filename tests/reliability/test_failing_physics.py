@@ -107,13 +107,14 @@ def test_an_unstable_loop_stops_within_one_step_and_keeps_its_result(tmp_path, a
 
 def test_a_kernel_failure_keeps_the_chunks_before_it(tmp_path, monkeypatch):
     """Fault injection: the integrator raises on the third chunk (as numba's linear algebra does on NaN).  Adaptive
-    steps, so that chunks are CHUNK_S of simulated time."""
+    steps, so that chunks are CHUNK_S of simulated time.  The first call integrates the scratch chunk that loads
+    the kernels before the run's clock starts (``chunks._load_kernels``)."""
     real = chunks_module.integrate_adaptive
     calls = []
 
     def failing(*args, **kwargs):
         calls.append(args[4])
-        if len(calls) == 3:
+        if len(calls) == 4:
             raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
         return real(*args, **kwargs)
 
@@ -123,7 +124,8 @@ def test_a_kernel_failure_keeps_the_chunks_before_it(tmp_path, monkeypatch):
     summary = read_summary(out)
     assert code == 3 and summary["status"] == "numerical_error"
     assert stdout.startswith("*** STATUS NUMERICAL_ERROR ***")
-    t_start = calls[2][0]
+    assert calls[0][0] == 0.0 and calls[0][1] < CHUNK_S  # the scratch chunk
+    t_start = calls[3][0]
     assert summary["time_end_s"] == pytest.approx(t_start) and t_start == pytest.approx(2 * CHUNK_S)
     assert f"results kept up to t = {t_start:.9g} s" in summary["message"]
     assert "LinAlgError" in summary["message"]

@@ -99,13 +99,15 @@ def test_interrupt_between_chunks_keeps_the_chunks_before_it(tmp_path, monkeypat
 
 
 def test_ctrl_c_during_a_chunk_keeps_that_chunk_and_stops_before_the_next(tmp_path, monkeypatch):
-    """SIGINT arriving while a compiled chunk runs (here: just before it starts) is deferred to the chunk's end."""
+    """SIGINT arriving while a compiled chunk runs (here: just before it starts) is deferred to the chunk's end.  The
+    first call integrates the scratch chunk that loads the kernels before the run's clock starts
+    (``chunks._load_kernels``)."""
     real = chunks_module.integrate_adaptive
     calls = []
 
     def ctrl_c_inside(*args, **kwargs):
         calls.append(args[4])
-        if len(calls) == 2:
+        if len(calls) == 3:
             signal.raise_signal(signal.SIGINT)
         return real(*args, **kwargs)
 
@@ -114,7 +116,7 @@ def test_ctrl_c_during_a_chunk_keeps_that_chunk_and_stops_before_the_next(tmp_pa
     code, _, _ = run_cli(["run", "--rtol", "1e-4", "--out", str(out), *SHORT])
     summary = read_summary(out)
     assert code == EXIT_INTERRUPTED and summary["status"] == "interrupted"
-    assert len(calls) == 2 and summary["time_end_s"] == pytest.approx(calls[1][1])  # the second chunk is kept
+    assert len(calls) == 3 and summary["time_end_s"] == pytest.approx(calls[2][1])  # the second chunk is kept
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # and Python's handler is back
 
 

@@ -20,7 +20,7 @@ from glenosim.engine import sampled
 from glenosim.engine.ahead import FeedforwardAhead, evaluation_counts
 from glenosim.engine.controller import controller
 from glenosim.engine.plant import plant
-from glenosim.engine.system import control_size
+from glenosim.engine.system import control_size, new_workspace
 from glenosim.integrate.solve import Status, integrate_adaptive, integrate_fixed
 from glenosim.kinematics.rotations import COORDINATE_NAMES
 from glenosim.simulation.settings import INTEGRATORS, Settings
@@ -79,6 +79,7 @@ def integrate_in_chunks(system, work, reference, settings: Settings, duration: f
     q0, qd0, _ = reference(0.0)
     x = np.concatenate([q0, qd0])
     ahead = FeedforwardAhead(system, work, tableau.fixed_step_arrays()[2]) if settings.feedforward_ahead() else None
+    _load_kernels(system, reference, settings, x, gains, tableau, output_step, edges[1])
     times, states, controls = [], [], []
     counters = dict(steps=0, rejected_steps=0, rhs_calls=0, controller_calls=0)
     status, message = "ok", "finished"
@@ -141,6 +142,27 @@ def integrate_in_chunks(system, work, reference, settings: Settings, duration: f
     return Chunks(t, xs, us, status, message, counters, status == "ok")
 
 
+def _load_kernels(system, reference, settings, x, gains, tableau, output_step, first_edge):
+    """Integrate the shortest chunk the run could start with (:func:`_chunk_unit`, at most its first chunk) with
+    its own kernels on a scratch workspace, and throw it away, before the run's clock starts: the first run in a
+    process loads the compiled kernels from numba's cache there, about half a second that is neither the run's
+    wall time nor its compile time (:data:`COMPILES` counts compilation only).  A kernel's failure is left to the
+    run itself."""
+    span = min(first_edge, _chunk_unit(output_step, settings.sample_period, settings.step))
+    work = new_workspace(system)
+    ahead = FeedforwardAhead(system, work, tableau.fixed_step_arrays()[2]) if settings.feedforward_ahead() else None
+    common = dict(t_eval=np.linspace(0.0, span, max(1, int(round(span / output_step))) + 1),
+                  sample_period=settings.sample_period, state_limit=STATE_LIMIT, state_names=list(STATE_NAMES),
+                  tableau=tableau)
+    try:
+        _integrate_chunk(system, work, reference, settings, 0, 0.0, span, x, common, gains, ahead)
+    except NUMERICAL_ERRORS:
+        pass
+    finally:
+        if ahead:
+            ahead.close()
+
+
 def _integrate_chunk(system, work, reference, settings, k, t0, t1, x, common, gains, ahead):
     """Chunk ``k`` from ``t0`` to ``t1`` (s) from the state ``x``: with LQR ``gains`` its held control computed
     at the sample instant t0; with fixed steps the feedforward computed ahead when ``ahead``; else adaptive."""
@@ -162,11 +184,17 @@ def _integrate_chunk(system, work, reference, settings, k, t0, t1, x, common, ga
             ahead.finish()
 
 
-def _chunk_edges(t_end: float, output_step: float, sample_period: float | None, step: float | None) -> np.ndarray:
+def _chunk_unit(output_step: float, sample_period: float | None, step: float | None) -> float:
+    """The shortest interval (s) a chunk can span: a whole number of output steps, sample periods and steps."""
     unit = output_step
     for period in (sample_period, step):
         if period:
             unit = np.lcm(int(round(unit * 1e9)), int(round(period * 1e9))) / 1e9
+    return unit
+
+
+def _chunk_edges(t_end: float, output_step: float, sample_period: float | None, step: float | None) -> np.ndarray:
+    unit = _chunk_unit(output_step, sample_period, step)
     chunk = CHUNK_S if step is None else max(CHUNK_S, CHUNK_STEPS * step)
     n = max(1, int(round(chunk / unit)))
     edges = np.arange(0.0, t_end, n * unit)
