@@ -42,10 +42,10 @@ TYPE_NAMES = {code: name for name, code in OBSTACLE_TYPE_CODES.items()}
 
 
 @njit
-def _all_poses(body_R, body_origin, rate, arrays, length, arm, pull, girdle_arm, point, direction, status):
+def _all_poses(body_R, body_origin, rate, arrays, length, arm, pull, girdle_arm, point, direction, status, hints):
     for k in range(body_R.shape[0]):
         muscle_geometry(body_R[k], body_origin[k], rate[k], arrays, length, arm, pull, girdle_arm, point, direction,
-                        status)
+                        status, hints, False, hints)
 
 
 def _poses(model, n):
@@ -66,7 +66,7 @@ def _poses(model, n):
 
 def _outputs(n):
     return (np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty((n, 3)), np.empty((n, 3)),
-            np.empty(n, np.int64))
+            np.empty(n, np.int64), np.empty(n))
 
 
 def _median_us_per_pose(run, n_poses, repeats):
@@ -86,7 +86,7 @@ def main():
     out = _outputs(n)
 
     t0 = time.perf_counter()
-    muscle_geometry(body_R[0], body_origin[0], rate[0], arrays, *out)
+    muscle_geometry(body_R[0], body_origin[0], rate[0], arrays, *out, False, out[-1])
     first_call = time.perf_counter() - t0
     t0 = time.perf_counter()
     _all_poses(body_R[:1], body_origin[:1], rate[:1], arrays, *out)
@@ -96,7 +96,7 @@ def main():
 
     def from_python():
         for k in range(n_poses):
-            muscle_geometry(body_R[k], body_origin[k], rate[k], arrays, *out)
+            muscle_geometry(body_R[k], body_origin[k], rate[k], arrays, *out, False, out[-1])
 
     def allocating():
         for k in range(n_poses):

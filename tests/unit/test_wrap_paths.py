@@ -230,5 +230,5 @@ def test_compiled_kernel_fills_preallocated_outputs():
     arr = arrays(m, m)
     outs = (np.full(2, np.nan), np.full((2, 3), np.nan), np.full((2, 3), np.nan), np.full(2, np.nan),
             np.full((2, 3), np.nan), np.full((2, 3), np.nan), np.full(2, -99, np.int64))
-    muscle_geometry(*pose(), np.zeros((4, 2, 3)), arr, *outs)
+    muscle_geometry(*pose(), np.zeros((4, 2, 3)), arr, *outs, np.zeros(2), False, np.empty(2))
     assert all(np.all(np.isfinite(o)) for o in outs[:6]) and list(outs[6]) == [0, 0]

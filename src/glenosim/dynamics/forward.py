@@ -50,16 +50,17 @@ def state_buffers(n_muscles):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def state_terms_into(sys, q, qd, out, hint=None):
+def state_terms_into(sys, q, qd, out, hint, use_hint):
     """Fill ``out`` (:class:`StateBuffers`) at state (q rad, qd rad/s); returns the number of failed muscle
-    wraps.  ``hint``: sense-pair hints from a nearby state (the ``sense_hint`` of its terms), which change no
-    result.  No allocation."""
+    wraps.  ``hint``, read if ``use_hint``: sense-pair hints from a nearby state (the ``sense_hint`` of its
+    terms), which change no result.  No allocation."""
     q = (q[0], q[1], q[2])  # values, not array reads: the kernels below then share their sines and cosines
     qd = (qd[0], qd[1], qd[2])
     shoulder_pose(sys.kin, q, qd, out.body_R, out.body_origin, out.J, out.bias, out.girdle_rate,
                   out.elevation_gradient)
     muscle_geometry(out.body_R, out.body_origin, out.girdle_rate, sys.muscles, out.length, out.arm,
-                    out.humerus_pull, out.girdle_arm, out.point, out.direction, out.status, hint, out.sense_hint)
+                    out.humerus_pull, out.girdle_arm, out.point, out.direction, out.status, hint, use_hint,
+                    out.sense_hint)
     E = partial_angular_velocities_tuple(q)
     generalized_muscle_matrix_into(E, out.J, out.elevation_gradient, out.arm, out.humerus_pull, out.girdle_arm,
                                    sys.girdle, out.B)
@@ -77,7 +78,7 @@ def state_terms(sys, q, qd):
     """All state terms at state (q, qd) in new arrays: a :class:`StateBuffers` and the number of failed muscle
     wraps."""
     out = state_buffers(sys.muscles.point_body.shape[0])
-    failures = state_terms_into(sys, q, qd, out)
+    failures = state_terms_into(sys, q, qd, out, out.sense_hint, False)
     return out, failures
 
 

@@ -105,7 +105,7 @@ def compute_feedforward(t, system, work):
     vec, terms = vectors_of(work), desired_terms(work)
     q_d, qd_d, qdd_d, demand = vec.q_d, vec.qd_d, vec.qdd_d, vec.demand
     evaluate(system.motion_knots, system.motion_coeffs, t, q_d, qd_d, qdd_d)
-    fail_d = state_terms_into(system, q_d, qd_d, terms)
+    fail_d = state_terms_into(system, q_d, qd_d, terms, terms.sense_hint, False)
     hints = muscle_vectors_of(work).sense_hint_ff
     for j in range(hints.shape[0]):
         hints[j] = terms.sense_hint[j]

@@ -325,10 +325,7 @@ def compute_actual_terms(system, work, q, qd, t):
     q_d = vectors_of(work).q_d
     for i in range(3):
         near = near and abs(q[i] - q_d[i]) <= HINT_RADIUS
-    if near:
-        failures = state_terms_into(system, q, qd, actual_terms(work), muscle_vectors_of(work).sense_hint_ff)
-    else:
-        failures = state_terms_into(system, q, qd, actual_terms(work))
+    failures = state_terms_into(system, q, qd, actual_terms(work), muscle_vectors_of(work).sense_hint_ff, near)
     work.counts[COUNT_ACTUAL] += 1
     for i in range(3):
         memo[i] = q[i]

@@ -322,28 +322,19 @@ def _double_cylinder_radius_pulls(m, f, g, P, body_P, S, body_S, C1, z1, R1, bod
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def _double_cylinder_wrap(P, S, C1, z1, R1, C2, z2, R2, continuous, hint_in, hint_out, j):
-    """Line j's double-cylinder wrap in its mode; in ``continuous`` mode with the sense-pair hint from a nearby
-    pose ``hint_in[j]`` and its own written to ``hint_out[j]`` (either may be None;
-    :func:`~glenosim.geometry.double_cylinder.double_cylinder_search`)."""
+def _double_cylinder_wrap(P, S, C1, z1, R1, C2, z2, R2, continuous, hint, hint_out, j):
+    """Line j's double-cylinder wrap in its mode; in ``continuous`` mode with the sense-pair ``hint`` from a nearby
+    pose and its own written to ``hint_out[j]`` (:func:`~glenosim.geometry.double_cylinder.double_cylinder_search`)."""
     if not continuous:
         return double_cylinder_source(P, S, C1, z1, R1, C2, z2, R2)
-    wrap, hint = double_cylinder_search(P, S, C1, z1, R1, C2, z2, R2, NO_HINT if hint_in is None else int(hint_in[j]))
-    if hint_out is not None:
-        hint_out[j] = hint
+    wrap, found = double_cylinder_search(P, S, C1, z1, R1, C2, z2, R2, hint)
+    hint_out[j] = found
     return wrap
-
-
-@njit(cache=True, error_model="numpy", forceinline=True)
-def _clear_hints(hint_out):
-    """``hint_out`` (or None) set to ``NO_HINT``."""
-    if hint_out is not None:
-        hint_out[:] = NO_HINT
 
 
 @njit(cache=True, error_model="numpy")
 def muscle_geometry(body_R, body_origin, girdle_rate, arrays, length, arm, humerus_pull, girdle_arm, point,
-                    direction, status, hint_in=None, hint_out=None):
+                    direction, status, hint_in, use_hints, hint_out):
     """Path length, lines of action and generalized-force parts of every muscle in one pose; fills the outputs in
     place.
 
@@ -357,15 +348,15 @@ def muscle_geometry(body_R, body_origin, girdle_rate, arrays, length, arm, humer
     point when the obstacle is humerus-fixed; the insertion if the path never reaches the humerus); ``direction``
     (n, 3) unit vector n_f from x_f toward the preceding path point; ``status`` (n,) the obstacle's
     :mod:`~glenosim.geometry.status` code (``NO_WRAP`` without obstacle).  All vectors in the thorax frame.
-    ``hint_in`` (n,), optional: the continuous double cylinders' sense-pair hints from a nearby pose
+    ``hint_in`` (n,), read if ``use_hints``: the continuous double cylinders' sense-pair hints from a nearby pose
     (:func:`~glenosim.geometry.double_cylinder.double_cylinder_search`; they change no path, only what is
-    iterated); ``hint_out`` (n,), optional: this pose's hints (``NO_HINT`` for the other lines).  Hint codes are
-    small integers, stored exactly as float64.  No allocation.
+    iterated); ``hint_out`` (n,): this pose's hints (``NO_HINT`` for the other lines).  Hint codes are small
+    integers, stored exactly as float64.  No allocation.
     """
     gh = (body_origin[HUMERUS, 0], body_origin[HUMERUS, 1], body_origin[HUMERUS, 2])
     pb = arrays.point_body
     local = arrays.point_local
-    _clear_hints(hint_out)
+    hint_out[:] = NO_HINT
     for j in range(arrays.obstacle_type.shape[0]):
         origin = _body_point(body_R, body_origin, pb[j, POINT_ORIGIN], local, j, POINT_ORIGIN)
         insertion = _body_point(body_R, body_origin, pb[j, POINT_INSERTION], local, j, POINT_INSERTION)
@@ -397,7 +388,7 @@ def muscle_geometry(body_R, body_origin, girdle_rate, arrays, length, arm, humer
             z2 = _body_vector(body_R, b1, arrays.obstacle_axis, j, 1)
             code, wrap_length, contacts, tangents, active1, active2 = _double_cylinder_wrap(
                 P, S, C1, z1, arrays.obstacle_radius[j, 0], C2, z2, arrays.obstacle_radius[j, 1], continuous,
-                hint_in, hint_out, j)
+                int(hint_in[j]) if use_hints else NO_HINT, hint_out, j)
             total += wrap_length
             if active1:
                 state = _link(state, contacts[0], b0, True, tangents[0], gh, body_origin, girdle_rate)
@@ -470,7 +461,7 @@ def evaluate(body_R, body_origin, arrays: MuscleArrays, girdle_rate=None) -> Mus
                          np.empty((n, 3)), np.empty(n, np.int64))
     rate = np.zeros((4, 2, 3)) if girdle_rate is None else np.ascontiguousarray(girdle_rate, dtype=np.float64)
     muscle_geometry(np.ascontiguousarray(body_R, dtype=np.float64), np.ascontiguousarray(body_origin, dtype=np.float64),
-                    rate, arrays, *out)
+                    rate, arrays, *out, np.zeros(n), False, np.empty(n))
     if st.UNKNOWN_OBSTACLE in out.status.tolist():
         bad = sorted(set(arrays.obstacle_type[out.status == st.UNKNOWN_OBSTACLE].tolist()))
         raise ValueError(f"MuscleArrays.obstacle_type: expected one of {sorted(OBSTACLE_TYPE_CODES.values())}, "
